@@ -21,9 +21,12 @@
 //! Alda (2009, "An improved technique for full spectral rendering", JWSCG 17) as pbrt-v4
 //! samples it (`SampleVisibleWavelengths`, `src/pbrt/util/spectrum.h`):
 //! p(λ) ∝ 1/cosh²(0.0072·(λ − 538 nm)), normalised here over 360–830 nm (pbrt's 0.0039398),
-//! sampled by inverting its CDF in closed form (tanh).
+//! averaged over each 1 nm bin: the tabulated density has the closed-form CDF (tanh) at
+//! every whole nanometre and is constant in between, so drawing a lane costs a guide-table
+//! lookup instead of an atanh, and the bin is the lane's knot in the 1 nm tables.
 
-use super::{lane_mask, Mode, SampledWavelengths, LAMBDA_MAX_NM, LAMBDA_MIN_NM};
+use super::{lane_mask, SampledWavelengths, DENSE_ROWS, LAMBDA_MAX_NM, LAMBDA_MIN_NM};
+use std::sync::OnceLock;
 
 /// Where the lanes of a packet sit relative to each other.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Hash)]
@@ -67,26 +70,63 @@ fn tanh_at(lambda_nm: f64) -> f64 {
     (VISIBLE_PDF_B_PER_NM * (lambda_nm - VISIBLE_PDF_CENTER_NM)).tanh()
 }
 
-/// tanh(B·(360 − 538)): the visible density's CDF offset, precomputed (a test checks it
-/// against `tanh_at`), since packets are drawn once per camera sample.
+/// tanh(B·(360 − 538)): the visible density's CDF offset.
 const VISIBLE_TANH_MIN: f64 = -0.856910625469828;
 
-/// ∫ over 360–830 nm of B/cosh²(B(λ − 538)) = tanh(B·292) + tanh(B·178), precomputed.
+/// ∫ over 360–830 nm of B/cosh²(B(λ − 538)) = tanh(B·292) + tanh(B·178).
 const VISIBLE_NORM: f64 = 1.8275019724100978;
 
-#[inline]
-fn visible_norm() -> f64 {
-    VISIBLE_NORM
+/// Cells of the tabulated inverse CDF of the visible density.
+pub const VISIBLE_CELLS: usize = 1024;
+
+/// Cell j of the tabulated inverse CDF: u ∈ [j/C, (j+1)/C) maps linearly onto
+/// [λ_j, λ_j + w_j], so the density is 1/(C·w_j) there.
+#[derive(Clone, Copy, Debug, Default)]
+struct Cell {
+    /// λ_j = F⁻¹(j/C) in closed form (nm).
+    lambda0: f64,
+    /// w_j = F⁻¹((j+1)/C) − F⁻¹(j/C) (nm).
+    width: f64,
 }
 
-/// (λ, p(λ)) for the visible density at CDF value `u`, with the one atanh the inverse
-/// needs; p = B·(1 − t²)/norm from the same t = tanh(B(λ − 538)), no cosh.
-#[inline]
-fn sample_visible(u: f64) -> (f64, f64) {
-    let t = (VISIBLE_TANH_MIN + u.clamp(0.0, 1.0) * VISIBLE_NORM).clamp(-1.0, 1.0);
-    let l = (VISIBLE_PDF_CENTER_NM + t.atanh() / VISIBLE_PDF_B_PER_NM).clamp(LAMBDA_MIN_NM, LAMBDA_MAX_NM);
-    (l, VISIBLE_PDF_B_PER_NM * (1.0 - t * t) / VISIBLE_NORM)
+/// The visible density's inverse CDF F⁻¹ tabulated at u = j/1024 in closed form (atanh)
+/// and linear in between: the density is constant on each cell, equal to the closed form's
+/// mean over it, and drawing a lane is one lookup instead of an atanh.
+fn visible_cells() -> &'static [Cell; VISIBLE_CELLS] {
+    static T: OnceLock<[Cell; VISIBLE_CELLS]> = OnceLock::new();
+    T.get_or_init(|| {
+        let edge = |j: usize| {
+            if j == VISIBLE_CELLS {
+                return LAMBDA_MAX_NM;
+            }
+            let t = VISIBLE_TANH_MIN + j as f64 / VISIBLE_CELLS as f64 * VISIBLE_NORM;
+            (VISIBLE_PDF_CENTER_NM + t.atanh() / VISIBLE_PDF_B_PER_NM).clamp(LAMBDA_MIN_NM, LAMBDA_MAX_NM)
+        };
+        let mut cells = [Cell::default(); VISIBLE_CELLS];
+        for (j, c) in cells.iter_mut().enumerate() {
+            let (a, b) = (if j == 0 { LAMBDA_MIN_NM } else { edge(j) }, edge(j + 1));
+            *c = Cell { lambda0: a, width: b - a };
+        }
+        cells
+    })
 }
+
+/// The cell of the visible table that holds `lambda_nm` (in range).
+fn visible_cell_of(lambda_nm: f64) -> usize {
+    let cells = visible_cells();
+    let u = (tanh_at(lambda_nm) - VISIBLE_TANH_MIN) / VISIBLE_NORM;
+    let mut j = ((u * VISIBLE_CELLS as f64) as usize).min(VISIBLE_CELLS - 1);
+    // The closed form and the table's rounded edges may disagree by one cell.
+    while j > 0 && lambda_nm < cells[j].lambda0 {
+        j -= 1;
+    }
+    while j + 1 < VISIBLE_CELLS && lambda_nm >= cells[j + 1].lambda0 {
+        j += 1;
+    }
+    j
+}
+
+const RANGE_NM: f64 = LAMBDA_MAX_NM - LAMBDA_MIN_NM;
 
 impl LambdaPdf {
     /// The density at `lambda_nm` (1/nm); 0 outside 360–830 nm.
@@ -95,11 +135,8 @@ impl LambdaPdf {
             return 0.0;
         }
         match self {
-            LambdaPdf::Uniform => 1.0 / (LAMBDA_MAX_NM - LAMBDA_MIN_NM),
-            LambdaPdf::Visible => {
-                let c = (VISIBLE_PDF_B_PER_NM * (lambda_nm - VISIBLE_PDF_CENTER_NM)).cosh();
-                VISIBLE_PDF_B_PER_NM / (visible_norm() * c * c)
-            }
+            LambdaPdf::Uniform => 1.0 / RANGE_NM,
+            LambdaPdf::Visible => 1.0 / (VISIBLE_CELLS as f64 * visible_cells()[visible_cell_of(lambda_nm)].width),
         }
     }
 
@@ -107,22 +144,34 @@ impl LambdaPdf {
     pub fn cdf(self, lambda_nm: f64) -> f64 {
         let l = lambda_nm.clamp(LAMBDA_MIN_NM, LAMBDA_MAX_NM);
         match self {
-            LambdaPdf::Uniform => (l - LAMBDA_MIN_NM) / (LAMBDA_MAX_NM - LAMBDA_MIN_NM),
-            LambdaPdf::Visible => (tanh_at(l) - VISIBLE_TANH_MIN) / visible_norm(),
+            LambdaPdf::Uniform => (l - LAMBDA_MIN_NM) / RANGE_NM,
+            LambdaPdf::Visible => {
+                let j = visible_cell_of(l);
+                let c = visible_cells()[j];
+                ((j as f64 + ((l - c.lambda0) / c.width).clamp(0.0, 1.0)) / VISIBLE_CELLS as f64).min(1.0)
+            }
         }
     }
 
     /// The wavelength (nm) whose CDF is `u ∈ [0, 1]`: F⁻¹(u).
     pub fn sample(self, u: f64) -> f64 {
+        self.sample_with_inverse_pdf(u).0
+    }
+
+    /// F⁻¹(u) and 1/p there.
+    #[inline]
+    fn sample_with_inverse_pdf(self, u: f64) -> (f64, f64) {
         let u = u.clamp(0.0, 1.0);
-        let l = match self {
-            LambdaPdf::Uniform => LAMBDA_MIN_NM + u * (LAMBDA_MAX_NM - LAMBDA_MIN_NM),
+        match self {
+            LambdaPdf::Uniform => (LAMBDA_MIN_NM + u * RANGE_NM, RANGE_NM),
             LambdaPdf::Visible => {
-                let t = (VISIBLE_TANH_MIN + u * visible_norm()).clamp(-1.0, 1.0);
-                VISIBLE_PDF_CENTER_NM + t.atanh() / VISIBLE_PDF_B_PER_NM
+                let x = u * VISIBLE_CELLS as f64;
+                let j = (x as usize).min(VISIBLE_CELLS - 1);
+                let c = visible_cells()[j];
+                let l = (c.lambda0 + (x - j as f64) * c.width).min(LAMBDA_MAX_NM);
+                (l, VISIBLE_CELLS as f64 * c.width)
             }
-        };
-        l.clamp(LAMBDA_MIN_NM, LAMBDA_MAX_NM)
+        }
     }
 }
 
@@ -134,34 +183,46 @@ impl<const L: usize> SampledWavelengths<L> {
         let p = strategy.pdf;
         let mut lambda_nm = [LAMBDA_MIN_NM; L];
         let mut pdf = [0.0; L];
+        let mut inv_pdf = [0.0; L];
         match strategy.placement {
             Placement::Fixed | Placement::Stratified => {
                 let u = if strategy.placement == Placement::Fixed { 0.5 } else { u };
-                for i in 0..n {
-                    let v = (i as f64 + u) / n as f64;
-                    (lambda_nm[i], pdf[i]) = match p {
-                        LambdaPdf::Visible => sample_visible(v),
-                        LambdaPdf::Uniform => {
-                            let l = p.sample(v);
-                            (l, p.pdf(l))
+                let inv_n = 1.0 / n as f64;
+                match p {
+                    LambdaPdf::Uniform => {
+                        for i in 0..n {
+                            lambda_nm[i] = LAMBDA_MIN_NM + (i as f64 + u) * inv_n * RANGE_NM;
+                            (pdf[i], inv_pdf[i]) = (1.0 / RANGE_NM, RANGE_NM);
                         }
-                    };
+                    }
+                    LambdaPdf::Visible => {
+                        let cells = visible_cells();
+                        let scale = inv_n * VISIBLE_CELLS as f64;
+                        for i in 0..n {
+                            // (i + u)/n ∈ [0, 1) for u ∈ [0, 1): its cell is in range.
+                            let x = ((i as f64 + u) * scale).clamp(0.0, VISIBLE_CELLS as f64);
+                            let j = (x as usize).min(VISIBLE_CELLS - 1);
+                            let c = cells[j];
+                            lambda_nm[i] = (c.lambda0 + (x - j as f64) * c.width).min(LAMBDA_MAX_NM);
+                            inv_pdf[i] = VISIBLE_CELLS as f64 * c.width;
+                            pdf[i] = 1.0 / inv_pdf[i];
+                        }
+                    }
                 }
             }
             Placement::Hero => {
-                let range = LAMBDA_MAX_NM - LAMBDA_MIN_NM;
-                let h = (p.sample(u) - LAMBDA_MIN_NM) / range;
+                let h = (p.sample(u) - LAMBDA_MIN_NM) / RANGE_NM;
                 let mut sum = 0.0;
                 for i in 0..n {
-                    lambda_nm[i] = LAMBDA_MIN_NM + (h + i as f64 / n as f64).fract() * range;
+                    lambda_nm[i] = LAMBDA_MIN_NM + (h + i as f64 / n as f64).fract() * RANGE_NM;
                     sum += p.pdf(lambda_nm[i]);
                 }
-                for v in pdf.iter_mut().take(n) {
-                    *v = sum / n as f64;
-                }
+                let d = sum / n as f64;
+                pdf[..n].fill(d);
+                inv_pdf[..n].fill(1.0 / d);
             }
         }
-        Self::with_knots(lambda_nm, pdf, lane_mask(n), Mode::Spectral)
+        Self::from_lambdas(lambda_nm, pdf, inv_pdf, lane_mask(n))
     }
 }
 
@@ -170,16 +231,31 @@ mod tests {
     use super::*;
 
     #[test]
-    fn visible_constants_and_the_fused_sampler() {
+    fn the_visible_table_is_the_cell_mean_of_the_closed_form() {
         assert!((VISIBLE_TANH_MIN - tanh_at(LAMBDA_MIN_NM)).abs() < 1e-15);
         assert!((VISIBLE_NORM - (tanh_at(LAMBDA_MAX_NM) - tanh_at(LAMBDA_MIN_NM))).abs() < 1e-15);
-        for k in 0..=100 {
-            let u = k as f64 / 100.0;
-            let (l, p) = sample_visible(u);
-            assert_eq!(l, LambdaPdf::Visible.sample(u));
-            assert!((p - LambdaPdf::Visible.pdf(l)).abs() < 1e-12 * p, "{u}: {p} {}", LambdaPdf::Visible.pdf(l));
+        let closed_cdf = |l: f64| (tanh_at(l) - VISIBLE_TANH_MIN) / VISIBLE_NORM;
+        let closed_pdf = |l: f64| {
+            let c = (VISIBLE_PDF_B_PER_NM * (l - VISIBLE_PDF_CENTER_NM)).cosh();
+            VISIBLE_PDF_B_PER_NM / (VISIBLE_NORM * c * c)
+        };
+        let cells = visible_cells();
+        assert_eq!(cells[0].lambda0, LAMBDA_MIN_NM);
+        assert!((cells[VISIBLE_CELLS - 1].lambda0 + cells[VISIBLE_CELLS - 1].width - LAMBDA_MAX_NM).abs() < 1e-12);
+        for (j, c) in cells.iter().enumerate() {
+            // The CDF at the cell edges is the closed form's: j/C.
+            assert!((closed_cdf(c.lambda0) - j as f64 / VISIBLE_CELLS as f64).abs() < 1e-13, "{j}");
+            // The cell's density is the closed form's mean, within p''/(24p)·w² ≤ B²w²/6
+            // of its value at the centre (sech²'' = sech²·(6 tanh² − 2), tanh² < 1); the
+            // widest cell, in the red tail, is 4.3 nm.
+            let mid = c.lambda0 + 0.5 * c.width;
+            let (got, want) = (LambdaPdf::Visible.pdf(mid), closed_pdf(mid));
+            let tol = VISIBLE_PDF_B_PER_NM.powi(2) * c.width * c.width / 6.0 + 1e-12;
+            assert!(c.width < 4.4 && (got - want).abs() < tol * want, "{j}: {got} {want}");
+            assert_eq!(visible_cell_of(mid), j);
         }
     }
+
     use crate::sampling::Rng;
     use crate::spectrum::cie;
 
@@ -214,28 +290,36 @@ mod tests {
     #[test]
     fn densities_integrate_to_one_and_invert_their_cdf() {
         for p in [LambdaPdf::Uniform, LambdaPdf::Visible] {
-            // Simpson's rule on 4700 intervals; the visible density is smooth (error ~1e-15).
-            let m = 4700;
-            let h = (LAMBDA_MAX_NM - LAMBDA_MIN_NM) / m as f64;
-            let mut s = p.pdf(LAMBDA_MIN_NM) + p.pdf(LAMBDA_MAX_NM);
-            for i in 1..m {
-                s += if i % 2 == 1 { 4.0 } else { 2.0 } * p.pdf(LAMBDA_MIN_NM + i as f64 * h);
-            }
-            let integral = s * h / 3.0;
-            assert!((integral - 1.0).abs() < 1e-10, "{p:?}: {integral}");
-            for k in 0..=100 {
-                let u = k as f64 / 100.0;
+            // Exact for a piecewise-constant density: the sum over its pieces (the cells,
+            // for the visible density) of the density at the piece's middle times its width.
+            let pieces: Vec<(f64, f64)> = match p {
+                LambdaPdf::Uniform => vec![(LAMBDA_MIN_NM, RANGE_NM)],
+                LambdaPdf::Visible => visible_cells().iter().map(|c| (c.lambda0, c.width)).collect(),
+            };
+            let integral: f64 = pieces.iter().map(|&(a, w)| p.pdf(a + 0.5 * w) * w).sum();
+            assert!((integral - 1.0).abs() < 1e-12, "{p:?}: {integral}");
+            // And a Riemann sum on 0.01 nm agrees to the few cells it straddles.
+            let m = 47_000;
+            let h = RANGE_NM / m as f64;
+            let riemann: f64 = (0..m).map(|i| p.pdf(LAMBDA_MIN_NM + (i as f64 + 0.5) * h)).sum::<f64>() * h;
+            assert!((riemann - 1.0).abs() < 1e-6, "{p:?}: {riemann}");
+            for k in 0..=1000 {
+                let u = k as f64 / 1000.0;
                 let l = p.sample(u);
                 assert!((LAMBDA_MIN_NM..=LAMBDA_MAX_NM).contains(&l));
                 assert!((p.cdf(l) - u).abs() < 1e-12, "{p:?} u = {u}");
+                // The sampler's density is the density at the sample (cell edges aside).
+                let (l2, inv) = p.sample_with_inverse_pdf(u);
+                let d = p.pdf(l);
+                assert!(l2 == l && ((inv * d - 1.0).abs() < 1e-12 || k % 1000 == 0), "{p:?} u = {u}");
             }
         }
         // pbrt-v4's normalisation constant of the same density.
-        let pbrt = VISIBLE_PDF_B_PER_NM / visible_norm();
+        let pbrt = VISIBLE_PDF_B_PER_NM / VISIBLE_NORM;
         assert!((pbrt - 0.0039398042).abs() < 1e-9, "{pbrt}");
         assert!(
             (LambdaPdf::Visible.sample(0.5) - 538.0 - (0.85691062 - 1.82750197 * 0.5f64).atanh() / -0.0072).abs()
-                < 1e-5
+                < 1e-3
         );
     }
 

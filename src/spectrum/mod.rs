@@ -66,33 +66,49 @@ pub struct SampledWavelengths<const L: usize> {
 
 impl<const L: usize> SampledWavelengths<L> {
     /// `n` stratified wavelengths over [360, 830] nm: lane `i` at
-    /// `min + (i + u)/n · (max − min)`, with one offset `u ∈ [0, 1)` for the whole sample.
+    /// `min + (i + u)/n · (max − min)`, with one offset `u ∈ [0, 1)` for the whole sample
+    /// (the `Stratified` placement with the uniform density).
     /// Lanes `n..L` are padding with zero density. Requires `1 ≤ n ≤ L ≤ 64`.
     pub fn stratified(n: usize, u: f64) -> Self {
-        debug_assert!(n >= 1 && n <= L && L <= 64);
-        let range = LAMBDA_MAX_NM - LAMBDA_MIN_NM;
-        let mut lambda_nm = [LAMBDA_MIN_NM; L];
-        let mut pdf = [0.0; L];
-        for i in 0..n {
-            lambda_nm[i] = LAMBDA_MIN_NM + (i as f64 + u) / n as f64 * range;
-            pdf[i] = 1.0 / range;
+        Self::sample(n, u, WavelengthSampling { placement: Placement::Stratified, pdf: LambdaPdf::Uniform })
+    }
+
+    /// A spectral packet of wavelengths with their densities and the densities'
+    /// reciprocals (0 for padding lanes); knots and importance are found here.
+    #[inline]
+    pub(crate) fn from_lambdas(lambda_nm: [f64; L], pdf: [f64; L], inv_pdf: [f64; L], mask: u64) -> Self {
+        let mut knot = [0u16; L];
+        let mut frac = [0.0; L];
+        let mut imp = [0.0; L];
+        let mut lanes = 0u16;
+        for i in 0..L {
+            lanes += (pdf[i] > 0.0) as u16;
         }
-        Self::with_knots(lambda_nm, pdf, lane_mask(n), Mode::Spectral)
+        let bound = importance_bound();
+        let inv_n = 1.0 / lanes.max(1) as f64;
+        for i in 0..L {
+            let x = (lambda_nm[i] - LAMBDA_MIN_NM).clamp(0.0, LAMBDA_MAX_NM - LAMBDA_MIN_NM);
+            let k = (x as usize).min(DENSE_ROWS - 2);
+            knot[i] = k as u16;
+            frac[i] = x - k as f64;
+            imp[i] = (bound[k] + (bound[k + 1] - bound[k]) * frac[i]) * inv_pdf[i] * inv_n;
+        }
+        SampledWavelengths { lambda_nm, pdf, mask, mode: Mode::Spectral, knot, frac, lanes, imp }
     }
 
     pub(crate) fn with_knots(lambda_nm: [f64; L], pdf: [f64; L], mask: u64, mode: Mode) -> Self {
-        let mut knot = [0u16; L];
-        let mut frac = [0.0; L];
-        for i in 0..L {
-            let x = (lambda_nm[i] - LAMBDA_MIN_NM).clamp(0.0, LAMBDA_MAX_NM - LAMBDA_MIN_NM);
-            let k = (x.floor() as usize).min(DENSE_ROWS - 2);
-            knot[i] = k as u16;
-            frac[i] = x - k as f64;
+        match mode {
+            Mode::Spectral => {
+                let inv_pdf = pdf.map(|p| if p > 0.0 { 1.0 / p } else { 0.0 });
+                Self::from_lambdas(lambda_nm, pdf, inv_pdf, mask)
+            }
+            Mode::Rgb => {
+                let mut wl = Self::from_lambdas(lambda_nm, pdf, [0.0; L], mask);
+                wl.mode = mode;
+                wl.imp = [1.0; L];
+                wl
+            }
         }
-        let lanes = pdf.iter().filter(|p| **p > 0.0).count() as u16;
-        let mut wl = SampledWavelengths { lambda_nm, pdf, mask, mode, knot, frac, lanes, imp: [0.0; L] };
-        wl.imp = wl.compute_importance();
-        wl
     }
 
     /// Lanes for RGB mode (`L` must be 3).
@@ -145,36 +161,11 @@ impl<const L: usize> SampledWavelengths<L> {
 
     /// Per lane, an upper bound on how much one unit of the lane's radiance moves any
     /// linear sRGB channel of the pixel sample: 1 for RGB lanes; for a wavelength λ,
-    /// max_j Σ_k |M_jk|·c̄_k(λ) / (p(λ)·n) with M the XYZ → sRGB matrix, c̄ the colour
-    /// matching functions and n the carrying lanes. 0 for padding lanes.
+    /// b(λ)/(p(λ)·n) with n the carrying lanes and b the bound of `IMPORTANCE_BOUND`
+    /// interpolated between the 1 nm rows. 0 for padding lanes.
     #[inline]
     pub fn importance(&self) -> [f64; L] {
         self.imp
-    }
-
-    fn compute_importance(&self) -> [f64; L] {
-        let mut imp = [0.0; L];
-        match self.mode {
-            Mode::Rgb => imp.iter_mut().for_each(|v| *v = 1.0),
-            Mode::Spectral => {
-                let n = self.carrying().max(1) as f64;
-                for (i, v) in imp.iter_mut().enumerate() {
-                    if self.pdf[i] > 0.0 {
-                        let k = self.knot[i] as usize;
-                        let (a, b) = (cie::cmf_row(k), cie::cmf_row(k + 1));
-                        let f = self.frac[i];
-                        let c = [a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f, a[2] + (b[2] - a[2]) * f];
-                        let m = color::XYZ_TO_SRGB;
-                        let bound = m
-                            .iter()
-                            .map(|r| r[0].abs() * c[0] + r[1].abs() * c[1] + r[2].abs() * c[2])
-                            .fold(0.0, f64::max);
-                        *v = bound / (self.pdf[i] * n);
-                    }
-                }
-            }
-        }
-        imp
     }
 
     /// Whether lane `i` travels with this ray.
@@ -193,6 +184,25 @@ impl<const L: usize> SampledWavelengths<L> {
     pub fn active_lambdas(&self) -> Vec<f64> {
         (0..L).filter(|&i| self.is_active(i)).map(|i| self.lambda_nm[i]).collect()
     }
+}
+
+/// Per 1 nm row k, max_j Σ_c |M_jc|·c̄_c(λ_k): how much a unit of radiance at that
+/// wavelength moves any linear sRGB channel (M the XYZ → sRGB matrix, c̄ the CIE 1931
+/// functions). Each channel's bound is linear in c̄ and their maximum is convex, so the
+/// linear interpolation of the rows bounds it from above between rows too.
+fn importance_bound() -> &'static [f64; DENSE_ROWS] {
+    static B: std::sync::OnceLock<[f64; DENSE_ROWS]> = std::sync::OnceLock::new();
+    B.get_or_init(|| {
+        let mut b = [0.0; DENSE_ROWS];
+        for (k, v) in b.iter_mut().enumerate() {
+            let c = cie::cmf_row(k);
+            *v = color::XYZ_TO_SRGB
+                .iter()
+                .map(|r| r[0].abs() * c[0] + r[1].abs() * c[1] + r[2].abs() * c[2])
+                .fold(0.0, f64::max);
+        }
+        b
+    })
 }
 
 /// The mask with the lowest `n` bits set.
@@ -344,12 +354,17 @@ mod tests {
         assert_eq!(one.importance()[0], wl.importance()[3]);
         // Lane 3 of 8 sits at 360 + 3.5/8·470 = 565.625 nm: the bound is the largest
         // Σ_k |M_jk|·c̄_k over the sRGB rows, times 470 nm / 8.
-        let c = cie::cmf(565.625);
+        // The table interpolates the bound between the rows at 565 and 566 nm, and bounds
+        // the exact one at 565.625 nm from above, within 0.1 %.
         let m = color::XYZ_TO_SRGB;
-        let want = m.iter().map(|r| r[0].abs() * c[0] + r[1].abs() * c[1] + r[2].abs() * c[2]).fold(0.0, f64::max)
-            * 470.0
-            / 8.0;
-        assert!((wl.importance()[3] - want).abs() < 1e-9 * want, "{} {want}", wl.importance()[3]);
+        let bound = |c: [f64; 3]| {
+            m.iter().map(|r| r[0].abs() * c[0] + r[1].abs() * c[1] + r[2].abs() * c[2]).fold(0.0, f64::max) * 470.0
+                / 8.0
+        };
+        let want = bound(cie::cmf(565.0)) * 0.375 + bound(cie::cmf(566.0)) * 0.625;
+        let exact = bound(cie::cmf(565.625));
+        assert!((wl.importance()[3] - want).abs() < 1e-12 * want, "{} {want}", wl.importance()[3]);
+        assert!(want >= exact && want < 1.001 * exact, "{want} {exact}");
         assert_eq!(SampledWavelengths::<3>::rgb().importance(), [1.0; 3]);
         assert_eq!(SampledWavelengths::<4>::stratified(2, 0.5).importance()[3], 0.0);
     }
