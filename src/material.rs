@@ -53,6 +53,12 @@ pub enum Texture {
 }
 
 impl Texture {
+    /// Whether the texture depends on the surface coordinates.
+    #[inline]
+    pub fn is_textured(&self) -> bool {
+        !matches!(self, Texture::Solid(_))
+    }
+
     /// The spectrum at surface parameters `uv`.
     #[inline]
     pub fn at(&self, uv: [f64; 2]) -> &Spectrum {
@@ -194,8 +200,19 @@ pub fn phong_factors(n: Vec3, l: Vec3, v: Vec3, shininess: f64) -> (f64, f64) {
     }
     let r = 2.0 * ndl * n - l;
     let rdv = r.dot(v);
-    let spec = if rdv > 0.0 { rdv.powf(shininess) } else { 0.0 };
+    let spec = if rdv > 0.0 { specular_power(rdv, shininess) } else { 0.0 };
     (ndl, spec)
+}
+
+/// x^shininess: by repeated squaring when the exponent is a whole number up to 4096 (the
+/// usual case, and several times cheaper than `powf`), else `powf`.
+#[inline]
+pub fn specular_power(x: f64, shininess: f64) -> f64 {
+    if shininess.fract() == 0.0 && (0.0..=4096.0).contains(&shininess) {
+        x.powi(shininess as i32)
+    } else {
+        x.powf(shininess)
+    }
 }
 
 #[cfg(test)]

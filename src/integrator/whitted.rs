@@ -90,7 +90,13 @@ pub struct Whitted<'s, S: RayTreeSink> {
     pub stats: Stats,
     /// The ray tree sink (`NoTree` when rendering).
     pub sink: S,
+    /// Per light (the first `SHADOW_CACHE_LIGHTS`), the object that last blocked an opaque
+    /// feeler to it, tested first by the next one (`Scene::occluded_hinted`).
+    shadow_cache: [u32; SHADOW_CACHE_LIGHTS],
 }
+
+/// Lights with a shadow cache entry; feelers to further lights search the BVH directly.
+pub const SHADOW_CACHE_LIGHTS: usize = 16;
 
 impl<'s, S: RayTreeSink> Whitted<'s, S> {
     /// A tracer with the scene's own settings.
@@ -106,6 +112,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
             },
             stats: Stats::default(),
             sink,
+            shadow_cache: [u32::MAX; SHADOW_CACHE_LIGHTS],
         }
     }
 
@@ -280,6 +287,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         // Direct light: a shadow feeler to every light.
         let has_phong = !m.diffuse.is_zero() || !m.specular.is_zero();
         if has_phong {
+            let has_specular = !m.specular.is_zero();
             let ks = m.specular.sample(wl);
             let imp = wl.importance();
             for (li, light) in scene.lights.iter().enumerate() {
@@ -292,7 +300,11 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
                 }
                 // What the light adds if nothing blocks it; a feeler whose whole
                 // contribution to the pixel is below the cutoff is not cast.
-                let (fd, fs) = phong_factors(ns, ls.to_light, v, m.shininess);
+                let (fd, fs) = if has_specular {
+                    phong_factors(ns, ls.to_light, v, m.shininess)
+                } else {
+                    (ns.dot(ls.to_light).max(0.0), 0.0)
+                };
                 let e = light.emission().sample(wl) * ls.scale;
                 let unblocked = (cd * fd + ks * fs) * e;
                 let reach = (0..L).filter(|&i| wl.is_active(i)).map(|i| unblocked[i] * weight[i] * imp[i]);
@@ -305,7 +317,10 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
                 let sid = self.sink.open(Some(node), RayKind::Shadow, depth, &feeler, wl, &weight);
                 let transmittance = if self.opts.transparent_shadows {
                     self.shadow_transmittance(&feeler, ls.distance, wl, media)
-                } else if scene.occluded(&feeler, ls.distance, &mut self.stats) {
+                } else if match self.shadow_cache.get_mut(li) {
+                    Some(hint) => scene.occluded_hinted(&feeler, ls.distance, hint, &mut self.stats),
+                    None => scene.occluded(&feeler, ls.distance, &mut self.stats),
+                } {
                     SampledSpectrum::zero()
                 } else {
                     SampledSpectrum::splat(1.0)

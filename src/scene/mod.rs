@@ -260,18 +260,55 @@ impl Scene {
         r
     }
 
+    /// `occluded`, trying first the object in `hint` (the last occluder of a feeler to the
+    /// same light: Haines & Greenberg's shadow cache, "The light buffer", IEEE CG&A 6(9),
+    /// 1986), and leaving there the object that blocked this one. The answer is the same as
+    /// `occluded`'s; only the work to find it changes. `u32::MAX` is an empty hint.
+    #[inline]
+    pub fn occluded_hinted(&self, ray: &Ray, t_max: f64, hint: &mut u32, stats: &mut Stats) -> bool {
+        let test = |prim: u32, t: f64| {
+            let o = &self.objects[prim as usize];
+            match &o.transform {
+                None => o.shape.occluded(ray, t),
+                Some(m) => o.shape.occluded(&m.ray_to_object(ray), t),
+            }
+        };
+        if (*hint as usize) < self.objects.len() {
+            stats.tests += 1;
+            if test(*hint, t_max) {
+                return true;
+            }
+        }
+        let mut tests = 0u64;
+        let mut blocker = u32::MAX;
+        let r = self.bvh.traverse_any(ray, t_max, |prim, t| {
+            tests += 1;
+            let hit = test(prim, t);
+            if hit {
+                blocker = prim;
+            }
+            hit
+        });
+        stats.tests += tests;
+        if r {
+            *hint = blocker;
+        }
+        r
+    }
+
     /// The surface record at a hit.
     #[inline]
     pub fn surface(&self, ray: &Ray, sh: &SceneHit) -> SurfaceInteraction {
         let o = &self.objects[sh.object as usize];
+        let want_uv = self.materials[o.material as usize].diffuse.is_textured();
         let (p, n, shading_n, uv, p_err) = match &o.transform {
             None => {
-                let s = o.shape.surface(ray, &sh.hit);
+                let s = o.shape.surface_with(ray, &sh.hit, want_uv);
                 (s.p, s.n, s.shading_n, s.uv, s.p_err)
             }
             Some(m) => {
                 let local = m.ray_to_object(ray);
-                let s = o.shape.surface(&local, &sh.hit);
+                let s = o.shape.surface_with(&local, &sh.hit, want_uv);
                 let p_err = if s.p_err > 0.0 { s.p_err * m.max_stretch() } else { 0.0 };
                 (m.point_to_world(s.p), m.normal_to_world(s.n), m.normal_to_world(s.shading_n), s.uv, p_err)
             }

@@ -151,7 +151,16 @@ impl Shape {
     /// The surface record of a hit found by `intersect`.
     #[inline]
     pub fn surface(&self, ray: &Ray, hit: &Hit) -> LocalSurface {
+        self.surface_with(ray, hit, true)
+    }
+
+    /// `surface`, with texture coordinates only when `want_uv` (a sphere's cost two
+    /// inverse trigonometric functions that an untextured material does not need; without
+    /// them `uv` is `[0, 0]` for the shapes that skip them).
+    #[inline]
+    pub fn surface_with(&self, ray: &Ray, hit: &Hit, want_uv: bool) -> LocalSurface {
         match self {
+            Shape::Sphere(s) if !want_uv => s.surface_without_uv(ray, hit),
             Shape::Sphere(s) => s.surface(ray, hit),
             Shape::Plane(s) => s.surface(ray, hit),
             Shape::Triangle(s) => s.surface(ray, hit),

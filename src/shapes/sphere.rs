@@ -126,6 +126,13 @@ impl Sphere {
         LocalSurface::flat(p, n, [u, v])
     }
 
+    /// `surface` without texture coordinates (`uv` = [0, 0]).
+    #[inline]
+    pub fn surface_without_uv(&self, ray: &Ray, hit: &Hit) -> LocalSurface {
+        let p = ray.at(hit.t);
+        LocalSurface::flat(p, ((p - self.center) / self.radius).normalize(), [0.0; 2])
+    }
+
     /// Bounds.
     pub fn bounds(&self) -> Aabb {
         Aabb::new(self.center - Vec3::splat(self.radius), self.center + Vec3::splat(self.radius))

@@ -25,7 +25,7 @@
 //! every whole nanometre and is constant in between, so drawing a lane costs a guide-table
 //! lookup instead of an atanh, and the bin is the lane's knot in the 1 nm tables.
 
-use super::{lane_mask, SampledWavelengths, DENSE_ROWS, LAMBDA_MAX_NM, LAMBDA_MIN_NM};
+use super::{lane_mask, SampledWavelengths, LAMBDA_MAX_NM, LAMBDA_MIN_NM};
 use std::sync::OnceLock;
 
 /// Where the lanes of a packet sit relative to each other.

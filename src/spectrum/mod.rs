@@ -96,27 +96,29 @@ impl<const L: usize> SampledWavelengths<L> {
         SampledWavelengths { lambda_nm, pdf, mask, mode: Mode::Spectral, knot, frac, lanes, imp }
     }
 
-    pub(crate) fn with_knots(lambda_nm: [f64; L], pdf: [f64; L], mask: u64, mode: Mode) -> Self {
-        match mode {
-            Mode::Spectral => {
-                let inv_pdf = pdf.map(|p| if p > 0.0 { 1.0 / p } else { 0.0 });
-                Self::from_lambdas(lambda_nm, pdf, inv_pdf, mask)
-            }
-            Mode::Rgb => {
-                let mut wl = Self::from_lambdas(lambda_nm, pdf, [0.0; L], mask);
-                wl.mode = mode;
-                wl.imp = [1.0; L];
-                wl
-            }
-        }
-    }
-
     /// Lanes for RGB mode (`L` must be 3).
     pub fn rgb() -> Self {
         debug_assert_eq!(L, 3);
+        // Built directly (a packet per camera sample): RGB lanes need no importance.
         let mut lambda_nm = [0.0; L];
         lambda_nm.copy_from_slice(&RGB_LANE_LAMBDA_NM[..L]);
-        Self::with_knots(lambda_nm, [1.0; L], lane_mask(L), Mode::Rgb)
+        let mut knot = [0u16; L];
+        let mut frac = [0.0; L];
+        for i in 0..L {
+            let x = lambda_nm[i] - LAMBDA_MIN_NM;
+            knot[i] = x as u16;
+            frac[i] = x - knot[i] as f64;
+        }
+        SampledWavelengths {
+            lambda_nm,
+            pdf: [1.0; L],
+            mask: lane_mask(L),
+            mode: Mode::Rgb,
+            knot,
+            frac,
+            lanes: L as u16,
+            imp: [1.0; L],
+        }
     }
 
     /// One wavelength only, in lane 0 (for `prism tree --wavelength`).
@@ -125,7 +127,9 @@ impl<const L: usize> SampledWavelengths<L> {
         l[0] = lambda_nm;
         let mut pdf = [0.0; L];
         pdf[0] = 1.0 / (LAMBDA_MAX_NM - LAMBDA_MIN_NM);
-        Self::with_knots(l, pdf, 1, Mode::Spectral)
+        let mut inv_pdf = [0.0; L];
+        inv_pdf[0] = LAMBDA_MAX_NM - LAMBDA_MIN_NM;
+        Self::from_lambdas(l, pdf, inv_pdf, 1)
     }
 
     /// Number of lanes carrying light (non-zero density) in the pixel sample, before any
