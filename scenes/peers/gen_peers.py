@@ -117,9 +117,10 @@ def primitives():
     matte = dict(ambient=0.1, diffuse=0.8, phong=0.3, size=20)
     s = f"""# shared/peers/povray/primitives.pov (Declare=CAM=0) for the POV-Ray comparison in
 # benches/peers.sh. Written by scenes/peers/gen_peers.py: do not edit, rerun it.
-# Differences: the quadric and the poly are `implicit` shapes clipped to the same boxes
-# (POV-Ray clips with clipped_by); the superellipsoid <0.5, 0.25> is the implicit
-# (x^4 + y^4)^2 + z^8 = 1 (its exact degree-8 form); `double_illuminate` has no
+# Differences: the quadric and the order-2 poly are `quadric` shapes clipped to the same
+# boxes (POV-Ray clips with clipped_by); the superellipsoid <0.5, 0.25> is prism's
+# superellipsoid with e1 = 0.25 (north-south), e2 = 0.5 (east-west), the same surface
+# (x^4 + y^4)^2 + z^8 = 1; `double_illuminate` has no
 # counterpart (prism lights both sides of open surfaces anyway); POV-Ray's checker is
 # on a 3D grid, prism's on the plane's (x, z) - the same on the floor.
 {render(4, "[0.55, 0.7, 0.95]")}{camera((0, 3.2, 7.5), (0, 0.7, -0.4), vfov(50))}{light((-5, 8, 6), 0.9)}{light((6, 6, 3), 0.5)}
@@ -160,28 +161,28 @@ transform = [{{ rotate = [1, 0, 0, -60] }}, {{ rotate = [0, 1, 0, 20] }}, {{ tra
 
 [[object]]
 name = "superellipsoid"
-shape = "implicit"
-terms = [[1, 8, 0, 0], [2, 4, 4, 0], [1, 0, 8, 0], [1, 0, 0, 8], [-1, 0, 0, 0]]
-min = [-1.0, -1.0, -1.0]
-max = [1.0, 1.0, 1.0]
+shape = "superellipsoid"
+radii = [1.0, 1.0, 1.0]
+e1 = 0.25
+e2 = 0.5
 material = "green"
 transform = [{{ scale = 0.5 }}, {{ rotate = [0, 1, 0, -30] }}, {{ translate = [2.7, 0.5, -1.4] }}]
 
 [[object]]
 name = "hyperboloid"
-shape = "implicit"
-terms = [[1, 2, 0, 0], [-1, 0, 2, 0], [1, 0, 0, 2], [-0.09, 0, 0, 0]]
-min = [-1.0, -0.8, -1.0]
-max = [1.0, 0.8, 1.0]
+shape = "quadric"
+coefficients = [1.0, -1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -0.09]
+clip_min = [-1.0, -0.8, -1.0]
+clip_max = [1.0, 0.8, 1.0]
 material = "pink"
 transform = [{{ translate = [-0.1, 0.8, -0.3] }}]
 
 [[object]]
 name = "paraboloid"
-shape = "implicit"
-terms = [[1, 2, 0, 0], [-1, 0, 1, 0], [1, 0, 0, 2]]
-min = [-1.0, 0.0, -1.0]
-max = [1.0, 0.8, 1.0]
+shape = "quadric"
+coefficients = [1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0]
+clip_min = [-1.0, 0.0, -1.0]
+clip_max = [1.0, 0.8, 1.0]
 material = "orange"
 transform = [{{ scale = [0.6, 1.0, 0.6] }}, {{ translate = [-2.3, 0.001, 0.7] }}]
 

@@ -44,6 +44,24 @@ impl Num for f64 {
     }
 }
 
+/// t^p for t ≥ 0, by repeated squaring for whole p up to 16 (relative error below p·ε)
+/// and by square roots for p = 1/2, 1/4, 1/8 (below 2ε): the exponents 2/e and e/2 of the
+/// usual superquadrics, several times cheaper than `powf`, which takes the rest.
+#[inline]
+pub fn pow(t: f64, p: f64) -> f64 {
+    if p.fract() == 0.0 && (0.0..=16.0).contains(&p) {
+        t.powi(p as i32)
+    } else if p == 0.5 {
+        t.sqrt()
+    } else if p == 0.25 {
+        t.sqrt().sqrt()
+    } else if p == 0.125 {
+        t.sqrt().sqrt().sqrt()
+    } else {
+        t.powf(p)
+    }
+}
+
 /// A value and its gradient with respect to the three field arguments.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Jet {
@@ -190,6 +208,19 @@ impl Num for DIv {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fast_powers_agree_with_powf() {
+        for &p in &[0.125f64, 0.25, 0.5, 1.0, 2.0, 3.0, 4.0, 8.0, 16.0, 20.0, 64.0, 0.3, 2.5] {
+            let tol = p.max(2.0) * f64::EPSILON;
+            for k in 0..=2000 {
+                let t = k as f64 / 1000.0;
+                let (a, b) = (pow(t, p), t.powf(p));
+                assert!((a - b).abs() <= tol * b, "{t}^{p}: {a} {b}");
+            }
+        }
+        assert_eq!(pow(0.0, 0.0), 1.0);
+    }
 
     #[test]
     fn products_with_infinity_stay_defined() {

@@ -81,7 +81,7 @@ pub struct Power;
 impl Law for Power {
     #[inline]
     fn eval(t: f64, p: f64) -> (f64, f64) {
-        let f = t.powf(p);
+        let f = crate::math::num::pow(t, p);
         let df = if t > 0.0 {
             p * f / t
         } else if p < 1.0 {
