@@ -35,7 +35,8 @@ impl Plane {
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f64) -> Option<Hit> {
         let denom = self.normal.dot(ray.dir);
-        if denom.abs() < PARALLEL_EPS * ray.dir.length() {
+        // |n·d| < ε|d|, squared: no square root per test.
+        if denom * denom < PARALLEL_EPS * PARALLEL_EPS * ray.dir.length_squared() {
             return None;
         }
         let t = (self.offset - self.normal.dot(ray.origin)) / denom;
