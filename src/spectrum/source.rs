@@ -192,33 +192,42 @@ impl Spectrum {
     }
 
     /// The value in each lane of `wl`: at its wavelengths in spectral mode, the RGB triple in
-    /// RGB mode.
-    #[inline]
+    /// RGB mode. Constants and RGB mode are inlined at every call; spectral lookups are
+    /// `sample_spectral`.
+    #[inline(always)]
     pub fn sample<const L: usize>(&self, wl: &SampledWavelengths<L>) -> SampledSpectrum<L> {
         if let Repr::Constant(v) = self.repr {
             return SampledSpectrum::splat(v);
         }
-        let mut out = [0.0; L];
         match wl.mode {
             Mode::Rgb => {
+                let mut out = [0.0; L];
                 for (i, o) in out.iter_mut().enumerate().take(3) {
                     *o = self.rgb[i];
                 }
+                SampledSpectrum(out)
             }
-            Mode::Spectral => match &self.dense {
-                Some(d) => {
-                    for i in 0..L {
-                        let k = wl.knot[i] as usize;
-                        let f = wl.frac[i];
-                        out[i] = d[k] + (d[k + 1] - d[k]) * f;
-                    }
+            Mode::Spectral => self.sample_spectral(wl),
+        }
+    }
+
+    /// `sample` in spectral mode for a spectrum that is not a constant.
+    #[inline]
+    fn sample_spectral<const L: usize>(&self, wl: &SampledWavelengths<L>) -> SampledSpectrum<L> {
+        let mut out = [0.0; L];
+        match &self.dense {
+            Some(d) => {
+                for i in 0..L {
+                    let k = wl.knot[i] as usize;
+                    let f = wl.frac[i];
+                    out[i] = d[k] + (d[k + 1] - d[k]) * f;
                 }
-                None => {
-                    for i in 0..L {
-                        out[i] = self.eval(wl.lambda_nm[i]);
-                    }
+            }
+            None => {
+                for i in 0..L {
+                    out[i] = self.eval(wl.lambda_nm[i]);
                 }
-            },
+            }
         }
         SampledSpectrum(out)
     }
