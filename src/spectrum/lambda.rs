@@ -87,6 +87,10 @@ struct Cell {
     lambda0: f64,
     /// w_j = F⁻¹((j+1)/C) − F⁻¹(j/C) (nm).
     width: f64,
+    /// The density on the cell, 1/(C·w_j) (1/nm).
+    pdf: f64,
+    /// Its reciprocal C·w_j (nm).
+    inv_pdf: f64,
 }
 
 /// The visible density's inverse CDF F⁻¹ tabulated at u = j/1024 in closed form (atanh)
@@ -105,7 +109,8 @@ fn visible_cells() -> &'static [Cell; VISIBLE_CELLS] {
         let mut cells = [Cell::default(); VISIBLE_CELLS];
         for (j, c) in cells.iter_mut().enumerate() {
             let (a, b) = (if j == 0 { LAMBDA_MIN_NM } else { edge(j) }, edge(j + 1));
-            *c = Cell { lambda0: a, width: b - a };
+            let inv_pdf = VISIBLE_CELLS as f64 * (b - a);
+            *c = Cell { lambda0: a, width: b - a, pdf: 1.0 / inv_pdf, inv_pdf };
         }
         cells
     })
@@ -136,7 +141,7 @@ impl LambdaPdf {
         }
         match self {
             LambdaPdf::Uniform => 1.0 / RANGE_NM,
-            LambdaPdf::Visible => 1.0 / (VISIBLE_CELLS as f64 * visible_cells()[visible_cell_of(lambda_nm)].width),
+            LambdaPdf::Visible => visible_cells()[visible_cell_of(lambda_nm)].pdf,
         }
     }
 
@@ -169,7 +174,7 @@ impl LambdaPdf {
                 let j = (x as usize).min(VISIBLE_CELLS - 1);
                 let c = visible_cells()[j];
                 let l = (c.lambda0 + (x - j as f64) * c.width).min(LAMBDA_MAX_NM);
-                (l, VISIBLE_CELLS as f64 * c.width)
+                (l, c.inv_pdf)
             }
         }
     }
@@ -201,11 +206,10 @@ impl<const L: usize> SampledWavelengths<L> {
                         for i in 0..n {
                             // (i + u)/n ∈ [0, 1) for u ∈ [0, 1): its cell is in range.
                             let x = ((i as f64 + u) * scale).clamp(0.0, VISIBLE_CELLS as f64);
-                            let j = (x as usize).min(VISIBLE_CELLS - 1);
+                            let j = ((x as i32).max(0) as usize).min(VISIBLE_CELLS - 1);
                             let c = cells[j];
                             lambda_nm[i] = (c.lambda0 + (x - j as f64) * c.width).min(LAMBDA_MAX_NM);
-                            inv_pdf[i] = VISIBLE_CELLS as f64 * c.width;
-                            pdf[i] = 1.0 / inv_pdf[i];
+                            (pdf[i], inv_pdf[i]) = (c.pdf, c.inv_pdf);
                         }
                     }
                 }

@@ -80,18 +80,18 @@ impl<const L: usize> SampledWavelengths<L> {
         let mut knot = [0u16; L];
         let mut frac = [0.0; L];
         let mut imp = [0.0; L];
-        let mut lanes = 0u16;
-        for i in 0..L {
-            lanes += (pdf[i] > 0.0) as u16;
-        }
+        let lanes = pdf.iter().map(|&p| (p > 0.0) as u16).sum::<u16>();
         let bound = importance_bound();
         let inv_n = 1.0 / lanes.max(1) as f64;
         for i in 0..L {
+            // x ∈ [0, 470] (NaN → 0 by the cast); the cast to i32, cheaper than to usize
+            // on x86-64, is a floor there.
             let x = (lambda_nm[i] - LAMBDA_MIN_NM).clamp(0.0, LAMBDA_MAX_NM - LAMBDA_MIN_NM);
-            let k = (x as usize).min(DENSE_ROWS - 2);
-            knot[i] = k as u16;
-            frac[i] = x - k as f64;
-            imp[i] = (bound[k] + (bound[k + 1] - bound[k]) * frac[i]) * inv_pdf[i] * inv_n;
+            let k = ((x as i32).max(0) as usize).min(DENSE_ROWS - 2);
+            let f = x - k as f64;
+            let (b0, b1) = (bound[k], bound[k + 1]);
+            (knot[i], frac[i]) = (k as u16, f);
+            imp[i] = (b0 + (b1 - b0) * f) * (inv_pdf[i] * inv_n);
         }
         SampledWavelengths { lambda_nm, pdf, mask, mode: Mode::Spectral, knot, frac, lanes, imp }
     }
@@ -239,11 +239,12 @@ impl<const L: usize> SampledSpectrum<L> {
     /// The largest lane among those in `mask`.
     #[inline]
     pub fn max_in(&self, mask: u64) -> f64 {
+        // Branch-free (selects the compiler can vectorise); a NaN lane is skipped, as by
+        // `f64::max`.
         let mut m = 0.0f64;
         for i in 0..L {
-            if mask & (1 << i) != 0 {
-                m = m.max(self.0[i]);
-            }
+            let v = if (mask >> i) & 1 != 0 { self.0[i] } else { 0.0 };
+            m = if v > m { v } else { m };
         }
         m
     }
