@@ -90,8 +90,9 @@ pub struct Whitted<'s, S: RayTreeSink> {
     pub stats: Stats,
     /// The ray tree sink (`NoTree` when rendering).
     pub sink: S,
-    /// Per light (the first `SHADOW_CACHE_LIGHTS`), the object that last blocked an opaque
-    /// feeler to it, tested first by the next one (`Scene::occluded_hinted`).
+    /// Per light (the first `SHADOW_CACHE_LIGHTS`), the opaque object that last blocked a
+    /// feeler to it, tested first by the next one (`Scene::occluded_hinted`, and the
+    /// transparent-shadow walk, where an opaque blocker also means zero).
     shadow_cache: [u32; SHADOW_CACHE_LIGHTS],
 }
 
@@ -216,8 +217,19 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         distance: f64,
         wl: &SampledWavelengths<L>,
         media: MediumStack,
+        light: usize,
     ) -> SampledSpectrum<L> {
         let scene = self.scene;
+        // An opaque object anywhere on the segment makes the answer zero, whatever else
+        // lies there: the opaque object that blocked the last feeler to this light is
+        // tried first (the shadow cache of `Scene::occluded_hinted`).
+        let hint = self.shadow_cache.get(light).copied().unwrap_or(u32::MAX);
+        if (hint as usize) < scene.objects.len() {
+            self.stats.tests += 1;
+            if scene.object_occludes(hint as usize, feeler, distance) {
+                return SampledSpectrum::zero();
+            }
+        }
         let mut t = SampledSpectrum::splat(1.0);
         let mut ray = *feeler;
         let mut left = distance;
@@ -233,11 +245,14 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
                 }
                 return t;
             };
-            let si = scene.surface(&ray, &sh);
-            let m = &scene.materials[si.material as usize];
+            let m = &scene.materials[scene.objects[sh.object as usize].material as usize];
             if !m.is_transparent() {
+                if let Some(c) = self.shadow_cache.get_mut(light) {
+                    *c = sh.object;
+                }
                 return SampledSpectrum::zero();
             }
+            let si = scene.surface(&ray, &sh);
             if let Some(o) = media.top() {
                 if let Some(a) = &self.material_of(o).absorption {
                     t *= (a.alpha(wl) * si.t).exp_neg();
@@ -316,7 +331,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
                 self.stats.shadow += 1;
                 let sid = self.sink.open(Some(node), RayKind::Shadow, depth, &feeler, wl, &weight);
                 let transmittance = if self.opts.transparent_shadows {
-                    self.shadow_transmittance(&feeler, ls.distance, wl, media)
+                    self.shadow_transmittance(&feeler, ls.distance, wl, media, li)
                 } else if match self.shadow_cache.get_mut(li) {
                     Some(hint) => scene.occluded_hinted(&feeler, ls.distance, hint, &mut self.stats),
                     None => scene.occluded(&feeler, ls.distance, &mut self.stats),

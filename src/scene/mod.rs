@@ -260,19 +260,23 @@ impl Scene {
         r
     }
 
+    /// Whether object `i` lies on the ray before `t_max`.
+    #[inline]
+    pub fn object_occludes(&self, i: usize, ray: &Ray, t_max: f64) -> bool {
+        let o = &self.objects[i];
+        match &o.transform {
+            None => o.shape.occluded(ray, t_max),
+            Some(m) => o.shape.occluded(&m.ray_to_object(ray), t_max),
+        }
+    }
+
     /// `occluded`, trying first the object in `hint` (the last occluder of a feeler to the
     /// same light: Haines & Greenberg's shadow cache, "The light buffer", IEEE CG&A 6(9),
     /// 1986), and leaving there the object that blocked this one. The answer is the same as
     /// `occluded`'s; only the work to find it changes. `u32::MAX` is an empty hint.
     #[inline]
     pub fn occluded_hinted(&self, ray: &Ray, t_max: f64, hint: &mut u32, stats: &mut Stats) -> bool {
-        let test = |prim: u32, t: f64| {
-            let o = &self.objects[prim as usize];
-            match &o.transform {
-                None => o.shape.occluded(ray, t),
-                Some(m) => o.shape.occluded(&m.ray_to_object(ray), t),
-            }
-        };
+        let test = |prim: u32, t: f64| self.object_occludes(prim as usize, ray, t);
         if (*hint as usize) < self.objects.len() {
             stats.tests += 1;
             if test(*hint, t_max) {
