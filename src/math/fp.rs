@@ -99,18 +99,28 @@ pub const CAMERA_ROUND_TRIP_PX: f64 = 1e-9;
 /// by [`diff_of_products`].
 pub const DIFF_OF_PRODUCTS_ERRBOUND: f64 = 6.0 * f64::EPSILON / 2.0;
 
-/// Factor (dimensionless) by which a slab test's exit distance is enlarged so that the
-/// three roundings in `(bound − o)·(1/d)` can never make a ray that touches a box miss it
-/// (pbrt-v4 `Bounds3::IntersectP`: `tMax *= 1 + 2·gamma(3)`, with `gamma(n) = nε/(1 − nε)`
-/// and ε = 2⁻⁵³). Without it a ray aimed exactly at a mesh edge lying on a BVH box face
-/// can be culled before the watertight triangle test sees it.
-pub const SLAB_EXIT_SCALE: f64 = 1.0 + 2.0 * (3.0 * EPS_HALF_ULP / (1.0 - 3.0 * EPS_HALF_ULP));
-
 /// Outward padding of BVH node boxes (dimensionless, times `1 + max|coordinate|`): the
 /// watertight triangle test decides hits on rounded, sheared vertex coordinates, so a hit
 /// it accepts at an edge or vertex may lie an ulp or so outside the triangle's exact box.
 /// 1e-12 relative is a thousand ulps, far below any feature size.
 pub const BVH_BOX_PAD_REL: f64 = 1e-12;
+
+/// Unit roundoff of f32 (2⁻²⁴, dimensionless), the ε of the f32 slab test's error bound.
+pub const F32_EPS_HALF_ULP: f32 = f32::EPSILON / 2.0;
+
+/// Factor (dimensionless) by which the BVH's four-wide f32 slab test enlarges its exit
+/// distances. `(bound − o)·(1/d)` rounds three times in f32 (the difference, 1/d rounded
+/// to f32, the product; the origin is rounded to the safe side per axis, so it adds
+/// nothing), so the computed distance is within a factor (1 ± ε)³ of the exact one, and the
+/// scaling itself rounds once more: 1 + 6ε exceeds 1/(1 − ε)⁴ (pbrt-v4 uses
+/// `1 + 2·gamma(3)` in `Bounds3::IntersectP`, the same bound). A ray that touches a box
+/// therefore never misses it by rounding.
+pub const SLAB_F32_EXIT_SCALE: f32 = 1.0 + 6.0 * F32_EPS_HALF_ULP;
+
+/// Factor (dimensionless) by which the same f32 slab test shrinks its (non-negative) entry
+/// distances: 1 − 6ε is below 1/(1 + ε)⁴, so the computed entry never exceeds the exact one
+/// and a box is never dropped as lying beyond the nearest hit when it is not.
+pub const SLAB_F32_ENTRY_SCALE: f32 = 1.0 - 6.0 * F32_EPS_HALF_ULP;
 
 /// Unit roundoff of f64 (2⁻⁵³), the ε of error analyses (half of `f64::EPSILON`).
 pub const EPS_HALF_ULP: f64 = f64::EPSILON / 2.0;

@@ -1,0 +1,418 @@
+//! Bounding volume hierarchy over any primitives given by their boxes: a binned-SAH binary
+//! tree collapsed into four-wide nodes, flat depth-first node array, iterative ordered
+//! traversal with a fixed stack.
+//!
+//! Build (`build.rs`; Wald 2007, "On fast construction of SAH-based bounding volume
+//! hierarchies"; pbrt-v4 §7.3): at each node the primitives' centroids are binned into
+//! `SAH_BINS` bins along each axis; the split between bins that minimises
+//! C = C_trav + C_isect · (A_L·N_L + A_R·N_R) / A is taken when it beats the leaf cost
+//! C_isect · N (always when N > `MAX_LEAF_PRIMS`). The binary tree is then collapsed into
+//! nodes of up to four children (a node opens its largest interior child until it has
+//! four), as Embree's BVH4 and Wald et al. 2008 ("Getting rid of packets") do. A node is
+//! 128 bytes: the four child boxes in f32 as structure of arrays (min x of all four, then
+//! max x, …), rounded outwards from the f64 boxes, and per child either a node index or a
+//! leaf's primitive range. Leaves stay in the binary tree's depth-first order, so the
+//! primitives of a leaf are a contiguous run of `prim_order()`.
+//!
+//! Traversal tests a node's four child boxes at once (the lane loops compile to SSE
+//! on x86_64), visits the hit children nearest first, and stacks the others with their
+//! entry distance; the nearest-hit walk drops a stacked child whose entry lies beyond the
+//! nearest hit found meanwhile, and the any-hit walk stops at the first hit. Node boxes are
+//! padded by `fp::BVH_BOX_PAD_REL`, and the f32 slab test rounds the ray origin to the safe
+//! side and scales its entry and exit by `fp::SLAB_F32_ENTRY_SCALE` and
+//! `fp::SLAB_F32_EXIT_SCALE`, so a ray that touches a primitive's box is never culled by
+//! rounding (the watertight triangle test relies on this). The primitive test is a closure,
+//! so one BVH serves a mesh's triangles and a scene's instances alike. Primitives whose box
+//! is not finite (planes) cannot be binned: they are kept aside and tested on every query.
+
+mod build;
+#[cfg(test)]
+mod tests;
+
+use super::Aabb;
+use crate::math::fp::{SLAB_F32_ENTRY_SCALE, SLAB_F32_EXIT_SCALE};
+use crate::math::{Ray, Vec3};
+use crate::shapes::Hit;
+
+/// Number of centroid bins per axis in the SAH build.
+pub const SAH_BINS: usize = 12;
+/// Most primitives a leaf holds when the SAH prefers a leaf; larger sets are always split
+/// (unless their centroids coincide or the depth limit is reached).
+pub const MAX_LEAF_PRIMS: usize = 4;
+/// Depth limit of the binary tree: the build stops splitting at depth `STACK_SIZE - 1`, so
+/// the four-wide tree is at most as deep and the traversal stack, which holds at most three
+/// pending children per level, never overflows.
+pub const STACK_SIZE: usize = 64;
+
+/// Four child boxes and what they hold, in two cache lines. Lane `l` is child `l`; an
+/// unused lane holds the empty box (+∞ lower, −∞ upper corner), which no ray enters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(128))]
+struct Node {
+    /// `bounds[2a][l]` the lower, `bounds[2a + 1][l]` the upper bound of child `l` on axis
+    /// `a`, each rounded outwards to f32.
+    bounds: [[f32; 4]; 6],
+    /// Leaf child: first slot in `Bvh::prims`; interior child: its node index.
+    child: [u32; 4],
+    /// Leaf child: number of primitives (> 0); interior child or unused lane: 0.
+    count: [u32; 4],
+}
+
+/// `x` rounded down to an f32 (the largest f32 ≤ x).
+fn f32_down(x: f64) -> f32 {
+    let f = x as f32;
+    if f as f64 > x {
+        f.next_down()
+    } else {
+        f
+    }
+}
+
+/// `x` rounded up to an f32 (the smallest f32 ≥ x).
+#[inline(always)]
+fn f32_up(x: f64) -> f32 {
+    let f = x as f32;
+    if (f as f64) < x {
+        f.next_up()
+    } else {
+        f
+    }
+}
+
+impl Node {
+    const EMPTY: Node = {
+        let (lo, hi) = ([f32::INFINITY; 4], [f32::NEG_INFINITY; 4]);
+        Node { bounds: [lo, hi, lo, hi, lo, hi], child: [0; 4], count: [0; 4] }
+    };
+
+    /// Lane `l` over `b` (padded by the caller), every coordinate rounded outwards to f32,
+    /// so the stored box holds the f64 one. f32 halves the node (and the memory traffic of
+    /// a walk); the box grows by at most an f32 ulp, which costs nothing but a rare extra
+    /// visit.
+    fn set_lane(&mut self, l: usize, b: &Aabb, child: u32, count: u32) {
+        for a in 0..3 {
+            self.bounds[2 * a][l] = f32_down(b.min[a]);
+            self.bounds[2 * a + 1][l] = f32_up(b.max[a]);
+        }
+        self.child[l] = child;
+        self.count[l] = count;
+    }
+
+    /// `b` rounded outwards to f32 coordinates (and back to f64).
+    fn round_out(b: &Aabb) -> Aabb {
+        let r = |v: Vec3, f: fn(f64) -> f32| Vec3::new(f(v.x) as f64, f(v.y) as f64, f(v.z) as f64);
+        Aabb { min: r(b.min, f32_down), max: r(b.max, f32_up) }
+    }
+}
+
+/// What a walk needs of the ray, computed once, in f32: per axis 1/d, the origin rounded
+/// to the side that keeps each distance conservative, and which bounds the ray enters and
+/// leaves by.
+struct SlabRay {
+    /// Origin coordinate for the entry distances: rounded up when the ray enters by the
+    /// lower bound (d ≥ 0), so `lower − o` is not overestimated; down otherwise.
+    o_near: [f32; 3],
+    /// Origin coordinate for the exit distances, rounded the other way.
+    o_far: [f32; 3],
+    inv_dir: [f32; 3],
+    /// Row of `Node::bounds` the ray enters by on each axis (`2a` or `2a + 1`).
+    near: [usize; 3],
+}
+
+impl SlabRay {
+    #[inline]
+    fn new(ray: &Ray) -> Self {
+        let inv = Vec3::ONE / ray.dir;
+        let (mut r, o) = (SlabRay { o_near: [0.0; 3], o_far: [0.0; 3], inv_dir: [0.0; 3], near: [0; 3] }, ray.origin);
+        for a in 0..3 {
+            // The sign bit decides, so d = −0 (1/d = −∞) enters by the upper bound too.
+            let neg = inv[a].is_sign_negative();
+            let (lo, hi) = (f32_down(o[a]), f32_up(o[a]));
+            (r.o_near[a], r.o_far[a]) = if neg { (lo, hi) } else { (hi, lo) };
+            r.inv_dir[a] = inv[a] as f32;
+            r.near[a] = 2 * a + neg as usize;
+        }
+        r
+    }
+
+    /// Conservative slab test of the four child boxes (Williams et al. 2005 with pbrt-v4's
+    /// rounding bound): a bit mask of the children the ray meets within `[0, t_max]` and
+    /// their entry distances. An axis the ray is parallel to has 1/d = ±∞: from a point
+    /// strictly inside the slab its distances are −∞ and +∞ (no constraint), from outside
+    /// both have one sign (a miss), and from a point on a face plane the face's distance is
+    /// 0·∞ = NaN, which the comparisons below ignore (`x > t0` is false for NaN, as in SSE's
+    /// `maxps`), so the plane of a face counts as inside, like a closed interval. The
+    /// lane loops have no branch and vectorise.
+    #[inline(always)]
+    fn enter4(&self, n: &Node, t_max: f32) -> (u32, [f32; 4]) {
+        let mut t0 = [0.0f32; 4];
+        let mut t1 = [t_max; 4];
+        for a in 0..3 {
+            let (bn, bf) = (&n.bounds[self.near[a]], &n.bounds[self.near[a] ^ 1]);
+            for l in 0..4 {
+                let near = (bn[l] - self.o_near[a]) * self.inv_dir[a];
+                let far = (bf[l] - self.o_far[a]) * self.inv_dir[a];
+                t0[l] = if near > t0[l] { near } else { t0[l] };
+                t1[l] = if far < t1[l] { far } else { t1[l] };
+            }
+        }
+        let mut mask = 0;
+        for l in 0..4 {
+            t0[l] *= SLAB_F32_ENTRY_SCALE;
+            mask |= ((t0[l] <= t1[l] * SLAB_F32_EXIT_SCALE) as u32) << l;
+        }
+        (mask, t0)
+    }
+}
+
+/// Ask the cache for the node at `n` (both of its lines) ahead of its use: the walk over a
+/// large tree is bound by memory latency, and the siblings a walk stacks are often visited.
+#[inline(always)]
+fn prefetch(n: &Node) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let p = n as *const Node as *const i8;
+        // SAFETY: `prefetcht0` is a hint: it reads nothing into the program and never
+        // faults, and both addresses lie inside the node `n` refers to (128 bytes).
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(p);
+            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = n;
+}
+
+/// A child to visit: a node (`count == 0`) or a leaf, with its entry distance.
+#[derive(Clone, Copy)]
+struct Pending {
+    child: u32,
+    count: u32,
+    t: f32,
+}
+
+/// A BVH over primitive indices `0..n`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bvh {
+    nodes: Vec<Node>,
+    /// Primitive indices in leaf order.
+    prims: Vec<u32>,
+    /// Primitives with non-finite bounds, tested on every query.
+    unbounded: Vec<u32>,
+    /// Box of the tree's primitives, padded and rounded outwards like the nodes' boxes.
+    bounds: Aabb,
+}
+
+impl Default for Bvh {
+    /// The empty hierarchy.
+    fn default() -> Self {
+        Bvh { nodes: Vec::new(), prims: Vec::new(), unbounded: Vec::new(), bounds: Aabb::EMPTY }
+    }
+}
+
+impl Bvh {
+    /// Build over `bounds[i]` for primitive `i`. Primitives whose box is empty (min > max,
+    /// e.g. a degenerate triangle the caller wants skipped) are left out; those with
+    /// infinite or NaN extents are tested on every query.
+    pub fn build(bounds: &[Aabb]) -> Bvh {
+        let mut unbounded = Vec::new();
+        let mut items = Vec::with_capacity(bounds.len());
+        for (i, b) in bounds.iter().enumerate() {
+            if !b.is_finite() {
+                if !(b.min.cmpgt(b.max).any()) || b.min.is_nan() || b.max.is_nan() {
+                    unbounded.push(i as u32);
+                }
+                continue;
+            }
+            if b.min.cmpgt(b.max).any() {
+                continue;
+            }
+            items.push(build::Item { bounds: *b, centroid: b.center(), index: i as u32 });
+        }
+        let mut bvh = Bvh { unbounded, ..Bvh::default() };
+        if !items.is_empty() {
+            build::build(&mut bvh, &mut items);
+        }
+        bvh
+    }
+
+    /// Bytes the hierarchy holds on the heap (nodes and primitive indices, by capacity).
+    pub fn heap_bytes(&self) -> usize {
+        self.nodes.capacity() * std::mem::size_of::<Node>()
+            + (self.prims.capacity() + self.unbounded.capacity()) * std::mem::size_of::<u32>()
+    }
+
+    /// Number of (four-wide) nodes: 0 for an empty hierarchy, else at least 1 (the root).
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Number of primitives in the tree (those with finite bounds).
+    pub fn prim_count(&self) -> usize {
+        self.prims.len()
+    }
+
+    /// The box of everything in the tree (empty when there is nothing; unbounded
+    /// primitives are not included).
+    pub fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+
+    /// The nearest hit in `(0, t_max)`: `test(prim, t_max_so_far)` is called for each
+    /// primitive whose box the ray meets, and returns its hit nearer than `t_max_so_far`,
+    /// if any. Returns the winning primitive and its hit.
+    #[inline]
+    pub fn traverse_nearest<F>(&self, ray: &Ray, t_max: f64, mut test: F) -> Option<(u32, Hit)>
+    where
+        F: FnMut(u32, f64) -> Option<Hit>,
+    {
+        let mut best: Option<(u32, Hit)> = None;
+        let mut t_max = t_max;
+        let mut leaf = |_: usize, prims: &[u32], t_max: &mut f64| {
+            for &p in prims {
+                if let Some(h) = test(p, *t_max) {
+                    debug_assert!(h.t < *t_max);
+                    *t_max = h.t;
+                    best = Some((p, h));
+                }
+            }
+            false
+        };
+        leaf(0, &self.unbounded, &mut t_max);
+        self.walk(ray, &mut t_max, leaf);
+        best
+    }
+
+    /// Whether any primitive is hit in `(0, t_max)`: `test(prim, t_max)` answers for one
+    /// primitive, and the walk stops at the first `true` (shadow feelers).
+    #[inline]
+    pub fn traverse_any<F>(&self, ray: &Ray, t_max: f64, mut test: F) -> bool
+    where
+        F: FnMut(u32, f64) -> bool,
+    {
+        if self.unbounded.iter().any(|&p| test(p, t_max)) {
+            return true;
+        }
+        let mut t_max = t_max;
+        self.walk(ray, &mut t_max, |_, prims, t| prims.iter().any(|&p| test(p, *t)))
+    }
+
+    /// The primitives of the tree in leaf order: a leaf holds a contiguous run of it, so
+    /// per-primitive data stored in this order (`traverse_nearest_slots`) is read
+    /// sequentially by a walk instead of through an index.
+    pub fn prim_order(&self) -> &[u32] {
+        &self.prims
+    }
+
+    /// `traverse_nearest` with the primitive given by its slot `s` in `prim_order()`
+    /// (`test(s, t_max_so_far)`); returns the winning slot and its hit. Primitives with
+    /// unbounded boxes are not in the tree and not visited (meshes have none).
+    #[inline]
+    pub fn traverse_nearest_slots<F>(&self, ray: &Ray, t_max: f64, mut test: F) -> Option<(usize, Hit)>
+    where
+        F: FnMut(usize, f64) -> Option<Hit>,
+    {
+        debug_assert!(self.unbounded.is_empty());
+        let mut best: Option<(usize, Hit)> = None;
+        let mut t_max = t_max;
+        self.walk(ray, &mut t_max, |start, prims, t_max| {
+            for s in start..start + prims.len() {
+                if let Some(h) = test(s, *t_max) {
+                    debug_assert!(h.t < *t_max);
+                    *t_max = h.t;
+                    best = Some((s, h));
+                }
+            }
+            false
+        });
+        best
+    }
+
+    /// `traverse_any` with primitives given by their slots in `prim_order()`; unbounded
+    /// primitives are not visited.
+    #[inline]
+    pub fn traverse_any_slots<F>(&self, ray: &Ray, t_max: f64, mut test: F) -> bool
+    where
+        F: FnMut(usize, f64) -> bool,
+    {
+        debug_assert!(self.unbounded.is_empty());
+        let mut t_max = t_max;
+        self.walk(ray, &mut t_max, |start, prims, t| (start..start + prims.len()).any(|s| test(s, *t)))
+    }
+
+    /// The one walk of both queries: depth first from the root, testing a node's four
+    /// child boxes together so a missed child is never fetched. It descends into the
+    /// nearest child the ray enters and stacks the others, farthest first, with their entry
+    /// distances; a stacked child is dropped when popped beyond the nearest hit found
+    /// meanwhile (the near child first also finds a shadow feeler's occluder sooner).
+    /// `leaf(slot, prims, t_max)` tests a leaf's primitives
+    /// (`prims = prim_order()[slot..slot + prims.len()]`), may lower `t_max`, and returns
+    /// `true` to stop the walk (which then returns `true`).
+    #[inline(always)]
+    fn walk(&self, ray: &Ray, t_max: &mut f64, mut leaf: impl FnMut(usize, &[u32], &mut f64) -> bool) -> bool {
+        if self.nodes.is_empty() {
+            return false;
+        }
+        let r = SlabRay::new(ray);
+        let mut stack = [Pending { child: 0, count: 0, t: 0.0 }; 3 * STACK_SIZE];
+        let mut top = 0usize;
+        let mut current = Pending { child: 0, count: 0, t: 0.0 };
+        loop {
+            if current.count > 0 {
+                let start = current.child as usize;
+                if leaf(start, &self.prims[start..start + current.count as usize], t_max) {
+                    return true;
+                }
+            } else {
+                let node = &self.nodes[current.child as usize];
+                let (mask, t) = r.enter4(node, f32_up(*t_max));
+                let lane = |l: usize| Pending { child: node.child[l], count: node.count[l], t: t[l] };
+                if mask != 0 {
+                    if mask & (mask - 1) == 0 {
+                        current = lane(mask.trailing_zeros() as usize);
+                        continue;
+                    }
+                    // Sort the hit lanes by entry distance: distances are ≥ +0, so their
+                    // bits order like the floats, and the lane in the low bits breaks ties.
+                    let mut keys = [0u64; 4];
+                    let (mut n, mut m) = (0, mask);
+                    while m != 0 {
+                        let l = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        keys[n] = (t[l].to_bits() as u64) << 2 | l as u64;
+                        n += 1;
+                    }
+                    for i in 1..n {
+                        let mut j = i;
+                        while j > 0 && keys[j - 1] > keys[j] {
+                            keys.swap(j - 1, j);
+                            j -= 1;
+                        }
+                    }
+                    for &k in keys[1..n].iter().rev() {
+                        let p = lane((k & 3) as usize);
+                        if p.count == 0 {
+                            prefetch(&self.nodes[p.child as usize]);
+                        }
+                        stack[top] = p;
+                        top += 1;
+                    }
+                    current = lane((keys[0] & 3) as usize);
+                    continue;
+                }
+            }
+            // Pop the next pending child the ray can still reach before the nearest hit.
+            loop {
+                if top == 0 {
+                    return false;
+                }
+                top -= 1;
+                if stack[top].t as f64 <= *t_max {
+                    current = stack[top];
+                    break;
+                }
+            }
+        }
+    }
+}

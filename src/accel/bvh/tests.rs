@@ -1,0 +1,312 @@
+//! Tests of the BVH: queries against brute force, degenerate inputs, determinism.
+
+use super::*;
+use crate::shapes::testing::Rng;
+
+fn sphere_hit(c: Vec3, r: f64, ray: &Ray, t_max: f64) -> Option<Hit> {
+    let s = crate::shapes::Sphere::new(c, r);
+    s.intersect(ray, t_max)
+}
+
+#[test]
+fn empty_and_single() {
+    let bvh = Bvh::build(&[]);
+    let r = Ray::new(Vec3::ZERO, Vec3::X);
+    assert!(bvh.traverse_nearest(&r, f64::INFINITY, |_, _| unreachable!()).is_none());
+    assert!(!bvh.traverse_any(&r, f64::INFINITY, |_, _| unreachable!()));
+    let one = Bvh::build(&[Aabb::new(Vec3::splat(1.0), Vec3::splat(2.0))]);
+    assert_eq!(one.node_count(), 1);
+    let r = Ray::new(Vec3::ZERO, Vec3::ONE);
+    let h = one.traverse_nearest(&r, f64::INFINITY, |p, _| Some(Hit { prim: p, ..Hit::at(1.5) }));
+    assert_eq!(h.map(|(p, h)| (p, h.t)), Some((0, 1.5)));
+}
+
+#[test]
+fn spheres_nearest_and_any_match_brute_force() {
+    let mut rng = Rng(21);
+    let spheres: Vec<(Vec3, f64)> = (0..500)
+        .map(|_| {
+            let c = Vec3::new(rng.next(), rng.next(), rng.next()) * 20.0 - Vec3::splat(10.0);
+            (c, 0.05 + 0.5 * rng.next())
+        })
+        .collect();
+    let boxes: Vec<Aabb> = spheres.iter().map(|&(c, r)| Aabb::new(c - Vec3::splat(r), c + Vec3::splat(r))).collect();
+    let bvh = Bvh::build(&boxes);
+    assert_eq!(bvh.prim_count(), 500);
+    assert!(bvh.node_count() < 2 * 500);
+    for _ in 0..5000 {
+        let o = rng.dir() * 15.0 * rng.next();
+        let ray = Ray::new(o, rng.dir() * (0.5 + rng.next()));
+        let t_max = if rng.next() < 0.5 { f64::INFINITY } else { 10.0 * rng.next() };
+        let brute = spheres
+            .iter()
+            .enumerate()
+            .filter_map(|(i, &(c, r))| sphere_hit(c, r, &ray, t_max).map(|h| (i as u32, h.t)))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        let got = bvh
+            .traverse_nearest(&ray, t_max, |p, tm| {
+                let (c, r) = spheres[p as usize];
+                sphere_hit(c, r, &ray, tm)
+            })
+            .map(|(p, h)| (p, h.t));
+        assert_eq!(got, brute);
+        let any = bvh.traverse_any(&ray, t_max, |p, tm| {
+            let (c, r) = spheres[p as usize];
+            sphere_hit(c, r, &ray, tm).is_some()
+        });
+        assert_eq!(any, brute.is_some());
+    }
+}
+
+#[test]
+fn unbounded_and_coincident_primitives() {
+    // Three boxes at one spot (centroids coincide: one leaf), an infinite one, an empty.
+    let b = Aabb::new(Vec3::ZERO, Vec3::ONE);
+    let boxes = [b, b, b, Aabb::infinite(), Aabb::EMPTY, b, b, b, b, b];
+    let bvh = Bvh::build(&boxes);
+    assert_eq!(bvh.prim_count(), 8);
+    let r = Ray::new(Vec3::new(0.5, 0.5, -1.0), Vec3::Z);
+    let mut seen = Vec::new();
+    bvh.traverse_nearest(&r, f64::INFINITY, |p, _| {
+        seen.push(p);
+        None
+    });
+    seen.sort();
+    assert_eq!(seen, vec![0, 1, 2, 3, 5, 6, 7, 8, 9]);
+    // Axis-parallel ray with its origin on a box face: no NaN, still visited.
+    let flat = Bvh::build(&[Aabb::new(Vec3::new(0.0, 0.0, 1.0), Vec3::new(1.0, 1.0, 1.0))]);
+    let r = Ray::new(Vec3::new(0.0, 0.5, 1.0), Vec3::X);
+    assert!(flat.traverse_any(&r, f64::INFINITY, |_, _| true));
+}
+
+#[test]
+fn deep_skewed_input_stays_within_the_stack() {
+    // Exponentially spaced boxes drive the SAH towards a deep, list-like tree.
+    let boxes: Vec<Aabb> = (0..2000)
+        .map(|i| {
+            let x = 1.02f64.powi(i);
+            Aabb::new(Vec3::new(x, 0.0, 0.0), Vec3::new(x * 1.01, 1.0, 1.0))
+        })
+        .collect();
+    let bvh = Bvh::build(&boxes);
+    let r = Ray::new(Vec3::new(-1.0, 0.5, 0.5), Vec3::X);
+    let mut n = 0;
+    bvh.traverse_nearest(&r, f64::INFINITY, |_, _| {
+        n += 1;
+        None
+    });
+    assert_eq!(n, 2000);
+}
+
+/// The box primitive of the brute-force tests: hit where the ray enters it, or where it
+/// leaves it when the origin is inside, strictly within `(0, t_max)`.
+fn box_hit(b: &Aabb, ray: &Ray, t_max: f64) -> Option<f64> {
+    let (t0, t1) = b.slab(ray, Vec3::ONE / ray.dir, f64::INFINITY)?;
+    let t = if t0 > 0.0 { t0 } else { t1 };
+    (t > 0.0 && t < t_max).then_some(t)
+}
+
+/// Random boxes: mostly small, some flat (zero extent on one axis), some large, a few
+/// with f32-exact corners (so node bounds coincide with them exactly).
+fn random_boxes(rng: &mut Rng, n: usize) -> Vec<Aabb> {
+    (0..n)
+        .map(|i| {
+            let c = Vec3::new(rng.next(), rng.next(), rng.next()) * 20.0 - Vec3::splat(10.0);
+            let mut h = Vec3::new(rng.next(), rng.next(), rng.next()) * if i % 40 == 0 { 4.0 } else { 0.4 };
+            if i % 7 == 0 {
+                h[i % 3] = 0.0;
+            }
+            let b = Aabb::new(c - h, c + h);
+            if i % 5 == 0 {
+                let f = |v: Vec3| Vec3::new(v.x as f32 as f64, v.y as f32 as f64, v.z as f32 as f64);
+                Aabb::new(f(b.min), f(b.max))
+            } else {
+                b
+            }
+        })
+        .collect()
+}
+
+/// Rays of every kind: random, axis-parallel (±0 components), from inside a box, from a
+/// box's corner or face along that face, with finite and infinite `t_max`.
+fn random_ray(rng: &mut Rng, boxes: &[Aabb], k: usize) -> (Ray, f64) {
+    let b = boxes[(rng.next() * boxes.len() as f64) as usize];
+    let inside = b.min + (b.max - b.min) * Vec3::new(rng.next(), rng.next(), rng.next());
+    let mut d = rng.dir() * (0.5 + rng.next());
+    let o = match k % 5 {
+        0 => rng.dir() * 15.0 * rng.next(),
+        1 => inside,
+        2 => {
+            // Along an axis (with a signed zero elsewhere), from anywhere.
+            let a = (rng.next() * 3.0) as usize;
+            let s = if rng.next() < 0.5 { -1.0 } else { 1.0 };
+            d = Vec3::ZERO * -s;
+            d[a] = s * (0.5 + rng.next());
+            if rng.next() < 0.5 {
+                inside
+            } else {
+                rng.dir() * 12.0
+            }
+        }
+        3 => {
+            // From the box's lower corner, along one of its faces' planes.
+            let a = (rng.next() * 3.0) as usize;
+            d[a] = 0.0;
+            b.min
+        }
+        _ => Vec3::new(inside.x, inside.y, -20.0),
+    };
+    let t_max = if rng.next() < 0.6 { f64::INFINITY } else { 15.0 * rng.next() };
+    (Ray::new(o, d), t_max)
+}
+
+#[test]
+fn boxes_nearest_and_any_match_brute_force() {
+    let mut rng = Rng(5);
+    let boxes = random_boxes(&mut rng, 3000);
+    let bvh = Bvh::build(&boxes);
+    assert_eq!(bvh.prim_count(), 3000);
+    let (mut hits, mut visited) = (0, 0usize);
+    for k in 0..20_000 {
+        let (ray, t_max) = random_ray(&mut rng, &boxes, k);
+        let brute = (0..boxes.len())
+            .filter_map(|i| box_hit(&boxes[i], &ray, t_max).map(|t| (i as u32, t)))
+            .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        // Ties (several boxes with the same t) are broken by index, as the brute force does.
+        let got = bvh.traverse_nearest(&ray, t_max, |p, tm| {
+            visited += 1;
+            box_hit(&boxes[p as usize], &ray, tm).map(|t| Hit { prim: p, ..Hit::at(t) })
+        });
+        let got = got.map(|(p, h)| {
+            let tied = (0..boxes.len() as u32).find(|&i| box_hit(&boxes[i as usize], &ray, t_max) == Some(h.t));
+            (tied.unwrap_or(p), h.t)
+        });
+        assert_eq!(got, brute, "ray {k}: {ray:?}, t_max {t_max}");
+        let any = bvh.traverse_any(&ray, t_max, |p, tm| box_hit(&boxes[p as usize], &ray, tm).is_some());
+        assert_eq!(any, brute.is_some(), "ray {k}");
+        // The slot walks agree with the index walks.
+        let order = bvh.prim_order();
+        let slots = bvh.traverse_nearest_slots(&ray, t_max, |s, tm| {
+            box_hit(&boxes[order[s] as usize], &ray, tm).map(|t| Hit { prim: order[s], ..Hit::at(t) })
+        });
+        assert_eq!(slots.map(|(_, h)| h.t), brute.map(|b| b.1), "ray {k}");
+        let any_slots =
+            bvh.traverse_any_slots(&ray, t_max, |s, tm| box_hit(&boxes[order[s] as usize], &ray, tm).is_some());
+        assert_eq!(any_slots, brute.is_some());
+        hits += brute.is_some() as usize;
+    }
+    // The rays are a real mix, and the tree culls: far fewer tests than brute force.
+    assert!(hits > 5_000 && hits < 19_000, "{hits}");
+    assert!(visited < 20_000 * 100, "{visited}");
+}
+
+/// Every node's child boxes hold their subtrees, every primitive sits in one leaf, and the
+/// leaf boxes hold their primitives' boxes.
+fn check_structure(bvh: &Bvh, boxes: &[Aabb]) {
+    let lane_box = |n: &Node, l: usize| Aabb {
+        min: Vec3::new(n.bounds[0][l] as f64, n.bounds[2][l] as f64, n.bounds[4][l] as f64),
+        max: Vec3::new(n.bounds[1][l] as f64, n.bounds[3][l] as f64, n.bounds[5][l] as f64),
+    };
+    let holds = |outer: &Aabb, inner: &Aabb| inner.min.cmpge(outer.min).all() && inner.max.cmple(outer.max).all();
+    let mut seen = vec![0u32; boxes.len()];
+    let mut stack = vec![(0usize, bvh.bounds())];
+    while let Some((i, parent)) = stack.pop() {
+        let n = &bvh.nodes[i];
+        for l in 0..4 {
+            let b = lane_box(n, l);
+            if b.min.x > b.max.x {
+                assert_eq!(n.count[l], 0);
+                continue;
+            }
+            assert!(holds(&parent, &b));
+            if n.count[l] > 0 {
+                let start = n.child[l] as usize;
+                for &p in &bvh.prims[start..start + n.count[l] as usize] {
+                    seen[p as usize] += 1;
+                    assert!(holds(&b, &boxes[p as usize]));
+                }
+            } else {
+                assert!(n.child[l] as usize > i);
+                stack.push((n.child[l] as usize, b));
+            }
+        }
+    }
+    assert!(seen.iter().all(|&s| s == 1));
+}
+
+#[test]
+fn four_wide_structure_holds_every_primitive_once() {
+    let mut rng = Rng(77);
+    let boxes = random_boxes(&mut rng, 5000);
+    let bvh = Bvh::build(&boxes);
+    check_structure(&bvh, &boxes);
+    // Collapsing four ways leaves well under half as many nodes as primitives.
+    assert!(bvh.node_count() < boxes.len() / 2, "{}", bvh.node_count());
+    assert!(holds_all(&bvh.bounds(), &boxes));
+}
+
+fn holds_all(outer: &Aabb, boxes: &[Aabb]) -> bool {
+    boxes.iter().all(|b| b.min.cmpge(outer.min).all() && b.max.cmple(outer.max).all())
+}
+
+#[test]
+fn build_is_the_same_whatever_the_thread_count() {
+    // Large enough for the parallel levels of the build.
+    let mut rng = Rng(3);
+    let boxes = random_boxes(&mut rng, 60_000);
+    let pool = |n| rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();
+    let one = pool(1).install(|| Bvh::build(&boxes));
+    for threads in [2, 3, 8] {
+        let other = pool(threads).install(|| Bvh::build(&boxes));
+        assert!(one == other, "{threads} threads build another tree");
+    }
+    assert_eq!(Bvh::build(&boxes), one);
+    check_structure(&one, &boxes);
+}
+
+#[test]
+fn slab_test_is_conservative_for_grazing_rays() {
+    // Boxes with f32 corners (no padding, so no slack but the test's own), far from the
+    // origin of coordinates so the f32 origin carries a large rounding error, and rays that
+    // start near them and touch them exactly at a face point, an edge or a corner.
+    let mut rng = Rng(12);
+    let mut misses = 0;
+    for k in 0..200_000 {
+        let scale = [1.0, 1000.0, 1e6][k % 3];
+        let c = (Vec3::new(rng.next(), rng.next(), rng.next()) - 0.5) * scale;
+        let h = Vec3::new(rng.next(), rng.next(), rng.next()) * 2.0 + Vec3::splat(0.01);
+        let f = |v: Vec3| Vec3::new(v.x as f32 as f64, v.y as f32 as f64, v.z as f32 as f64);
+        let b = Aabb::new(f(c - h), f(c + h));
+        let mut n = Node::EMPTY;
+        n.set_lane(k % 4, &b, 0, 1);
+        // A point on the surface: one (face), two (edge) or three (corner) coordinates on
+        // a bound, the others inside.
+        let mut p = b.min + (b.max - b.min) * Vec3::new(rng.next(), rng.next(), rng.next());
+        let on = 1 + k % 3;
+        let first = (rng.next() * 3.0) as usize;
+        for j in 0..on {
+            let a = (first + j) % 3;
+            p[a] = if rng.next() < 0.5 { b.min[a] } else { b.max[a] };
+        }
+        // From outside (in front of a face the point lies on) or from inside.
+        let a = first;
+        let out = if p[a] == b.min[a] { -1.0 } else { 1.0 };
+        let mut o = p + rng.dir() * 3.0 * rng.next();
+        if k % 2 == 0 {
+            o[a] = p[a] + out * (0.1 + rng.next());
+        } else {
+            o = b.min + (b.max - b.min) * Vec3::new(rng.next(), rng.next(), rng.next()) * 0.98 + (b.max - b.min) * 0.01;
+        }
+        let d = p - o;
+        if d == Vec3::ZERO {
+            continue;
+        }
+        // The ray reaches p at t = 1; t_max = 1 must still let it in.
+        let r = SlabRay::new(&Ray::new(o, d));
+        let (mask, t) = r.enter4(&n, f32_up(1.0));
+        if mask != 1 << (k % 4) || t[k % 4] as f64 > 1.0 {
+            misses += 1;
+        }
+    }
+    assert_eq!(misses, 0);
+}
