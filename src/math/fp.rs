@@ -108,7 +108,7 @@ pub const BVH_BOX_PAD_REL: f64 = 1e-12;
 /// Unit roundoff of f32 (2⁻²⁴, dimensionless), the ε of the f32 slab test's error bound.
 pub const F32_EPS_HALF_ULP: f32 = f32::EPSILON / 2.0;
 
-/// Factor (dimensionless) by which the BVH's four-wide f32 slab test enlarges its exit
+/// Factor (dimensionless) by which the BVH's wide f32 slab test enlarges its exit
 /// distances. `(bound − o)·(1/d)` rounds three times in f32 (the difference, 1/d rounded
 /// to f32, the product; the origin is rounded to the safe side per axis, so it adds
 /// nothing), so the computed distance is within a factor (1 ± ε)³ of the exact one, and the

@@ -1,20 +1,22 @@
 //! The build: a binary binned-SAH tree in f64 (Wald 2007; pbrt-v4 §7.3), collapsed into
-//! four-wide nodes (Wald, Benthin and Boulos 2008, "Getting rid of packets"; Embree's
+//! `LANES`-wide nodes (Wald, Benthin and Boulos 2008, "Getting rid of packets"; Embree's
 //! `BVHNBuilder` does the same): a node takes its binary children and, while it has fewer
-//! than four, replaces the interior one of largest surface area by that one's two children.
+//! than `LANES`, replaces the interior one of largest surface area by that one's two children.
 //!
 //! Large subtrees are built in parallel with `rayon::join`. Every split is decided from the
 //! items of its own subtree alone and the subtrees are concatenated in a fixed order, so the
 //! tree is the same whatever the number of threads.
 
-use super::{Bvh, Node, MAX_LEAF_PRIMS, SAH_BINS, STACK_SIZE};
+use super::{Bvh, Node, LANES, MAX_LEAF_PRIMS, SAH_BINS, STACK_SIZE};
 use crate::accel::Aabb;
 use crate::math::fp::BVH_BOX_PAD_REL;
 use crate::math::Vec3;
 
-/// Cost of visiting a node, relative to one primitive test (pbrt-v4 uses 1/2 for boxes
-/// against triangles costed 1; f64 triangle tests are dearer still, so 1/2 stays apt).
-const TRAVERSAL_COST: f64 = 0.5;
+/// Cost of visiting a node, relative to one primitive test (pbrt-v4 uses 1/2 for binary
+/// nodes against triangles costed 1). A wide node costs a whole box test per child and a
+/// sort, and its leaves' triangles sit in consecutive cache lines, so larger leaves pay:
+/// 1 gave the fastest walks on the 1 M-triangle benchmark mesh (`benches/bvh_rays.rs`).
+const TRAVERSAL_COST: f64 = 1.0;
 /// Subtrees over fewer items than this are built on the calling thread (below it the cost
 /// of a rayon task outweighs the work).
 const PARALLEL_MIN_ITEMS: usize = 4096;
@@ -100,7 +102,7 @@ fn build_into(items: &mut [Item], depth: usize, out: &mut Subtree) -> u32 {
     index as u32
 }
 
-/// The four-wide tree over `items` (not empty), into `bvh.nodes` and `bvh.prims`.
+/// The wide tree over `items` (not empty), into `bvh.nodes` and `bvh.prims`.
 pub(super) fn build(bvh: &mut Bvh, items: &mut [Item]) {
     let mut tree = Subtree { nodes: Vec::with_capacity(2 * items.len()), prims: Vec::with_capacity(items.len()) };
     build_into(items, 0, &mut tree);
@@ -114,13 +116,13 @@ pub(super) fn build(bvh: &mut Bvh, items: &mut [Item]) {
     bvh.nodes.shrink_to_fit();
 }
 
-/// Append the four-wide node over the binary nodes `kids` (one or two of them), opened up
-/// to four, and its subtrees depth first; returns its index.
+/// Append the wide node over the binary nodes `kids` (one or two of them), opened up
+/// to `LANES`, and its subtrees depth first; returns its index.
 fn collapse(bin: &[BinNode], kids: &[u32], out: &mut Vec<Node>) -> u32 {
-    let mut lanes = [0u32; 4];
+    let mut lanes = [0u32; LANES];
     lanes[..kids.len()].copy_from_slice(kids);
     let mut n = kids.len();
-    while n < 4 {
+    while n < LANES {
         // The interior lane of largest area (the first on ties) gives way to its children.
         let mut best: Option<(usize, f64)> = None;
         for (i, &k) in lanes[..n].iter().enumerate() {

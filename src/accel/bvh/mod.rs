@@ -1,5 +1,5 @@
 //! Bounding volume hierarchy over any primitives given by their boxes: a binned-SAH binary
-//! tree collapsed into four-wide nodes, flat depth-first node array, iterative ordered
+//! tree collapsed into eight-wide nodes, flat depth-first node array, iterative ordered
 //! traversal with a fixed stack.
 //!
 //! Build (`build.rs`; Wald 2007, "On fast construction of SAH-based bounding volume
@@ -7,14 +7,14 @@
 //! `SAH_BINS` bins along each axis; the split between bins that minimises
 //! C = C_trav + C_isect · (A_L·N_L + A_R·N_R) / A is taken when it beats the leaf cost
 //! C_isect · N (always when N > `MAX_LEAF_PRIMS`). The binary tree is then collapsed into
-//! nodes of up to four children (a node opens its largest interior child until it has
-//! four), as Embree's BVH4 and Wald et al. 2008 ("Getting rid of packets") do. A node is
-//! 128 bytes: the four child boxes in f32 as structure of arrays (min x of all four, then
+//! nodes of up to `LANES` = 8 children (a node opens its largest interior child until it
+//! has eight), as Embree's BVH8 and Wald et al. 2008 ("Getting rid of packets") do. A node
+//! is 256 bytes: the eight child boxes in f32 as structure of arrays (min x of all, then
 //! max x, …), rounded outwards from the f64 boxes, and per child either a node index or a
 //! leaf's primitive range. Leaves stay in the binary tree's depth-first order, so the
 //! primitives of a leaf are a contiguous run of `prim_order()`.
 //!
-//! Traversal tests a node's four child boxes at once (the lane loops compile to SSE
+//! Traversal tests a node's eight child boxes at once (the lane loops compile to SSE
 //! on x86_64), visits the hit children nearest first, and stacks the others with their
 //! entry distance; the nearest-hit walk drops a stacked child whose entry lies beyond the
 //! nearest hit found meanwhile, and the any-hit walk stops at the first hit. Node boxes are
@@ -29,6 +29,8 @@ mod build;
 #[cfg(test)]
 mod tests;
 
+use std::mem::MaybeUninit;
+
 use super::Aabb;
 use crate::math::fp::{SLAB_F32_ENTRY_SCALE, SLAB_F32_EXIT_SCALE};
 use crate::math::{Ray, Vec3};
@@ -39,23 +41,28 @@ pub const SAH_BINS: usize = 12;
 /// Most primitives a leaf holds when the SAH prefers a leaf; larger sets are always split
 /// (unless their centroids coincide or the depth limit is reached).
 pub const MAX_LEAF_PRIMS: usize = 4;
+/// Children per node: 8, tested as two groups of four f32 lanes (Embree's BVH8 on AVX
+/// machines; a wider node halves the depth, and so the chain of dependent cache misses a
+/// walk over a large tree waits on).
+pub const LANES: usize = 8;
 /// Depth limit of the binary tree: the build stops splitting at depth `STACK_SIZE - 1`, so
-/// the four-wide tree is at most as deep and the traversal stack, which holds at most three
-/// pending children per level, never overflows.
+/// the wide tree is at most as deep and the traversal stack, which holds at most
+/// `LANES − 1` pending children per level, never overflows.
 pub const STACK_SIZE: usize = 64;
 
-/// Four child boxes and what they hold, in two cache lines. Lane `l` is child `l`; an
+/// `LANES` child boxes and what they hold (256 bytes, four cache lines). Lane `l` is child
+/// `l`; an
 /// unused lane holds the empty box (+∞ lower, −∞ upper corner), which no ray enters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(128))]
 struct Node {
     /// `bounds[2a][l]` the lower, `bounds[2a + 1][l]` the upper bound of child `l` on axis
     /// `a`, each rounded outwards to f32.
-    bounds: [[f32; 4]; 6],
+    bounds: [[f32; LANES]; 6],
     /// Leaf child: first slot in `Bvh::prims`; interior child: its node index.
-    child: [u32; 4],
+    child: [u32; LANES],
     /// Leaf child: number of primitives (> 0); interior child or unused lane: 0.
-    count: [u32; 4],
+    count: [u32; LANES],
 }
 
 /// `x` rounded down to an f32 (the largest f32 ≤ x).
@@ -81,8 +88,8 @@ fn f32_up(x: f64) -> f32 {
 
 impl Node {
     const EMPTY: Node = {
-        let (lo, hi) = ([f32::INFINITY; 4], [f32::NEG_INFINITY; 4]);
-        Node { bounds: [lo, hi, lo, hi, lo, hi], child: [0; 4], count: [0; 4] }
+        let (lo, hi) = ([f32::INFINITY; LANES], [f32::NEG_INFINITY; LANES]);
+        Node { bounds: [lo, hi, lo, hi, lo, hi], child: [0; LANES], count: [0; LANES] }
     };
 
     /// Lane `l` over `b` (padded by the caller), every coordinate rounded outwards to f32,
@@ -135,7 +142,7 @@ impl SlabRay {
         r
     }
 
-    /// Conservative slab test of the four child boxes (Williams et al. 2005 with pbrt-v4's
+    /// Conservative slab test of the `LANES` child boxes (Williams et al. 2005 with pbrt-v4's
     /// rounding bound): a bit mask of the children the ray meets within `[0, t_max]` and
     /// their entry distances. An axis the ray is parallel to has 1/d = ±∞: from a point
     /// strictly inside the slab its distances are −∞ and +∞ (no constraint), from outside
@@ -144,12 +151,12 @@ impl SlabRay {
     /// `maxps`), so the plane of a face counts as inside, like a closed interval. The
     /// lane loops have no branch and vectorise.
     #[inline(always)]
-    fn enter4(&self, n: &Node, t_max: f32) -> (u32, [f32; 4]) {
-        let mut t0 = [0.0f32; 4];
-        let mut t1 = [t_max; 4];
+    fn enter(&self, n: &Node, t_max: f32) -> (u32, [f32; LANES]) {
+        let mut t0 = [0.0f32; LANES];
+        let mut t1 = [t_max; LANES];
         for a in 0..3 {
             let (bn, bf) = (&n.bounds[self.near[a]], &n.bounds[self.near[a] ^ 1]);
-            for l in 0..4 {
+            for l in 0..LANES {
                 let near = (bn[l] - self.o_near[a]) * self.inv_dir[a];
                 let far = (bf[l] - self.o_far[a]) * self.inv_dir[a];
                 t0[l] = if near > t0[l] { near } else { t0[l] };
@@ -157,7 +164,7 @@ impl SlabRay {
             }
         }
         let mut mask = 0;
-        for l in 0..4 {
+        for l in 0..LANES {
             t0[l] *= SLAB_F32_ENTRY_SCALE;
             mask |= ((t0[l] <= t1[l] * SLAB_F32_EXIT_SCALE) as u32) << l;
         }
@@ -165,24 +172,35 @@ impl SlabRay {
     }
 }
 
-/// Ask the cache for the node at `n` (both of its lines) ahead of its use: the walk over a
-/// large tree is bound by memory latency, and the siblings a walk stacks are often visited.
+/// Ask the cache for the lines of `data` (at most `PREFETCH_MAX_LINES` of them) ahead of
+/// their use: a walk over a large tree is bound by memory latency, and fetching the
+/// children and leaves it will visit next in parallel hides some of it. Only a hint: it
+/// changes no result.
 #[inline(always)]
-fn prefetch(n: &Node) {
+pub fn prefetch<T>(data: &[T]) {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-        let p = n as *const Node as *const i8;
-        // SAFETY: `prefetcht0` is a hint: it reads nothing into the program and never
-        // faults, and both addresses lie inside the node `n` refers to (128 bytes).
-        unsafe {
-            _mm_prefetch::<_MM_HINT_T0>(p);
-            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
+        let p = data.as_ptr() as *const i8;
+        let bytes = std::mem::size_of_val(data);
+        let mut off = 0;
+        while off < bytes && off < 64 * PREFETCH_MAX_LINES {
+            // SAFETY: `prefetcht0` is a hint: it reads nothing into the program and never
+            // faults, and the address lies inside `data`.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(off)) };
+            off += 64;
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = n;
+    let _ = data;
 }
+
+/// Most cache lines `prefetch` asks for (a leaf of four f64 triangles spans five).
+const PREFETCH_MAX_LINES: usize = 8;
+
+/// Bits of a lane index, below the entry distance in the traversal's sort keys.
+const LANE_BITS: u32 = LANES.trailing_zeros();
+const LANE_MASK: u64 = (1 << LANE_BITS) - 1;
 
 /// A child to visit: a node (`count == 0`) or a leaf, with its entry distance.
 #[derive(Clone, Copy)]
@@ -243,7 +261,7 @@ impl Bvh {
             + (self.prims.capacity() + self.unbounded.capacity()) * std::mem::size_of::<u32>()
     }
 
-    /// Number of (four-wide) nodes: 0 for an empty hierarchy, else at least 1 (the root).
+    /// Number of (eight-wide) nodes: 0 for an empty hierarchy, else at least 1 (the root).
     pub fn node_count(&self) -> usize {
         self.nodes.len()
     }
@@ -280,7 +298,7 @@ impl Bvh {
             false
         };
         leaf(0, &self.unbounded, &mut t_max);
-        self.walk(ray, &mut t_max, leaf);
+        self.walk(ray, &mut t_max, |_, _| {}, leaf);
         best
     }
 
@@ -295,7 +313,7 @@ impl Bvh {
             return true;
         }
         let mut t_max = t_max;
-        self.walk(ray, &mut t_max, |_, prims, t| prims.iter().any(|&p| test(p, *t)))
+        self.walk(ray, &mut t_max, |_, _| {}, |_, prims, t| prims.iter().any(|&p| test(p, *t)))
     }
 
     /// The primitives of the tree in leaf order: a leaf holds a contiguous run of it, so
@@ -309,14 +327,31 @@ impl Bvh {
     /// (`test(s, t_max_so_far)`); returns the winning slot and its hit. Primitives with
     /// unbounded boxes are not in the tree and not visited (meshes have none).
     #[inline]
-    pub fn traverse_nearest_slots<F>(&self, ray: &Ray, t_max: f64, mut test: F) -> Option<(usize, Hit)>
+    pub fn traverse_nearest_slots<F>(&self, ray: &Ray, t_max: f64, test: F) -> Option<(usize, Hit)>
+    where
+        F: FnMut(usize, f64) -> Option<Hit>,
+    {
+        self.traverse_nearest_slots_fetching(ray, t_max, |_, _| {}, test)
+    }
+
+    /// `traverse_nearest_slots` that also calls `fetch(slot, count)` for a leaf of `count`
+    /// primitives from `slot` on as soon as the ray is found to enter it, before it is
+    /// tested, so the caller can `prefetch` the leaf's data in its own arrays.
+    #[inline]
+    pub fn traverse_nearest_slots_fetching<F>(
+        &self,
+        ray: &Ray,
+        t_max: f64,
+        fetch: impl Fn(usize, usize),
+        mut test: F,
+    ) -> Option<(usize, Hit)>
     where
         F: FnMut(usize, f64) -> Option<Hit>,
     {
         debug_assert!(self.unbounded.is_empty());
         let mut best: Option<(usize, Hit)> = None;
         let mut t_max = t_max;
-        self.walk(ray, &mut t_max, |start, prims, t_max| {
+        self.walk(ray, &mut t_max, fetch, |start, prims, t_max| {
             for s in start..start + prims.len() {
                 if let Some(h) = test(s, *t_max) {
                     debug_assert!(h.t < *t_max);
@@ -332,16 +367,31 @@ impl Bvh {
     /// `traverse_any` with primitives given by their slots in `prim_order()`; unbounded
     /// primitives are not visited.
     #[inline]
-    pub fn traverse_any_slots<F>(&self, ray: &Ray, t_max: f64, mut test: F) -> bool
+    pub fn traverse_any_slots<F>(&self, ray: &Ray, t_max: f64, test: F) -> bool
+    where
+        F: FnMut(usize, f64) -> bool,
+    {
+        self.traverse_any_slots_fetching(ray, t_max, |_, _| {}, test)
+    }
+
+    /// `traverse_any_slots` with the leaf hook of `traverse_nearest_slots_fetching`.
+    #[inline]
+    pub fn traverse_any_slots_fetching<F>(
+        &self,
+        ray: &Ray,
+        t_max: f64,
+        fetch: impl Fn(usize, usize),
+        mut test: F,
+    ) -> bool
     where
         F: FnMut(usize, f64) -> bool,
     {
         debug_assert!(self.unbounded.is_empty());
         let mut t_max = t_max;
-        self.walk(ray, &mut t_max, |start, prims, t| (start..start + prims.len()).any(|s| test(s, *t)))
+        self.walk(ray, &mut t_max, fetch, |start, prims, t| (start..start + prims.len()).any(|s| test(s, *t)))
     }
 
-    /// The one walk of both queries: depth first from the root, testing a node's four
+    /// The one walk of both queries: depth first from the root, testing a node's eight
     /// child boxes together so a missed child is never fetched. It descends into the
     /// nearest child the ray enters and stacks the others, farthest first, with their entry
     /// distances; a stacked child is dropped when popped beyond the nearest hit found
@@ -350,12 +400,19 @@ impl Bvh {
     /// (`prims = prim_order()[slot..slot + prims.len()]`), may lower `t_max`, and returns
     /// `true` to stop the walk (which then returns `true`).
     #[inline(always)]
-    fn walk(&self, ray: &Ray, t_max: &mut f64, mut leaf: impl FnMut(usize, &[u32], &mut f64) -> bool) -> bool {
+    fn walk(
+        &self,
+        ray: &Ray,
+        t_max: &mut f64,
+        fetch: impl Fn(usize, usize),
+        mut leaf: impl FnMut(usize, &[u32], &mut f64) -> bool,
+    ) -> bool {
         if self.nodes.is_empty() {
             return false;
         }
         let r = SlabRay::new(ray);
-        let mut stack = [Pending { child: 0, count: 0, t: 0.0 }; 3 * STACK_SIZE];
+        // Slots at and above `top` are never read, so the stack needs no initialising.
+        let mut stack = [const { MaybeUninit::<Pending>::uninit() }; (LANES - 1) * STACK_SIZE];
         let mut top = 0usize;
         let mut current = Pending { child: 0, count: 0, t: 0.0 };
         loop {
@@ -366,21 +423,22 @@ impl Bvh {
                 }
             } else {
                 let node = &self.nodes[current.child as usize];
-                let (mask, t) = r.enter4(node, f32_up(*t_max));
+                let (mask, t) = r.enter(node, f32_up(*t_max));
                 let lane = |l: usize| Pending { child: node.child[l], count: node.count[l], t: t[l] };
                 if mask != 0 {
                     if mask & (mask - 1) == 0 {
                         current = lane(mask.trailing_zeros() as usize);
                         continue;
                     }
+
                     // Sort the hit lanes by entry distance: distances are ≥ +0, so their
                     // bits order like the floats, and the lane in the low bits breaks ties.
-                    let mut keys = [0u64; 4];
+                    let mut keys = [0u64; LANES];
                     let (mut n, mut m) = (0, mask);
                     while m != 0 {
                         let l = m.trailing_zeros() as usize;
                         m &= m - 1;
-                        keys[n] = (t[l].to_bits() as u64) << 2 | l as u64;
+                        keys[n] = (t[l].to_bits() as u64) << LANE_BITS | l as u64;
                         n += 1;
                     }
                     for i in 1..n {
@@ -390,15 +448,22 @@ impl Bvh {
                             j -= 1;
                         }
                     }
+                    // Ask for every child the walk will visit soon, the nearest's leaf data
+                    // too (its triangles span several lines).
+                    current = lane((keys[0] & LANE_MASK) as usize);
+                    if current.count > 0 {
+                        fetch(current.child as usize, current.count as usize);
+                    }
                     for &k in keys[1..n].iter().rev() {
-                        let p = lane((k & 3) as usize);
+                        let p = lane((k & LANE_MASK) as usize);
                         if p.count == 0 {
-                            prefetch(&self.nodes[p.child as usize]);
+                            prefetch(std::slice::from_ref(&self.nodes[p.child as usize]));
+                        } else {
+                            fetch(p.child as usize, p.count as usize);
                         }
-                        stack[top] = p;
+                        stack[top].write(p);
                         top += 1;
                     }
-                    current = lane((keys[0] & 3) as usize);
                     continue;
                 }
             }
@@ -408,8 +473,10 @@ impl Bvh {
                     return false;
                 }
                 top -= 1;
-                if stack[top].t as f64 <= *t_max {
-                    current = stack[top];
+                // SAFETY: every slot below the old `top` was written by the push above.
+                let p = unsafe { stack[top].assume_init() };
+                if p.t as f64 <= *t_max {
+                    current = p;
                     break;
                 }
             }

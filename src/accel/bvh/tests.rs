@@ -212,7 +212,7 @@ fn check_structure(bvh: &Bvh, boxes: &[Aabb]) {
     let mut stack = vec![(0usize, bvh.bounds())];
     while let Some((i, parent)) = stack.pop() {
         let n = &bvh.nodes[i];
-        for l in 0..4 {
+        for l in 0..LANES {
             let b = lane_box(n, l);
             if b.min.x > b.max.x {
                 assert_eq!(n.count[l], 0);
@@ -235,12 +235,12 @@ fn check_structure(bvh: &Bvh, boxes: &[Aabb]) {
 }
 
 #[test]
-fn four_wide_structure_holds_every_primitive_once() {
+fn wide_structure_holds_every_primitive_once() {
     let mut rng = Rng(77);
     let boxes = random_boxes(&mut rng, 5000);
     let bvh = Bvh::build(&boxes);
     check_structure(&bvh, &boxes);
-    // Collapsing four ways leaves well under half as many nodes as primitives.
+    // Collapsing eight ways leaves well under half as many nodes as primitives.
     assert!(bvh.node_count() < boxes.len() / 2, "{}", bvh.node_count());
     assert!(holds_all(&bvh.bounds(), &boxes));
 }
@@ -303,7 +303,7 @@ fn slab_test_is_conservative_for_grazing_rays() {
         }
         // The ray reaches p at t = 1; t_max = 1 must still let it in.
         let r = SlabRay::new(&Ray::new(o, d));
-        let (mask, t) = r.enter4(&n, f32_up(1.0));
+        let (mask, t) = r.enter(&n, f32_up(1.0));
         if mask != 1 << (k % 4) || t[k % 4] as f64 > 1.0 {
             misses += 1;
         }

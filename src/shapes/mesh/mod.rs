@@ -33,8 +33,9 @@ use std::fmt;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use super::triangle::{intersect_with, is_degenerate, occluded_with, ShearedRay};
+use super::triangle::{intersect_with, is_degenerate, occluded_with, watertight, ShearedRay};
 use super::{Hit, LocalSurface, TriangleAlgorithm};
+use crate::accel::bvh::prefetch;
 use crate::accel::{Aabb, Bvh};
 use crate::math::fp::MIN_VECTOR_LENGTH;
 use crate::math::{Ray, Vec3};
@@ -315,27 +316,63 @@ impl Mesh {
     /// Nearest hit: `prim` is the triangle, `uv` its barycentrics.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f64) -> Option<Hit> {
+        // The default test gets walks of its own with the test inlined (no dispatch per
+        // triangle); the others share them.
+        let v = &self.data.leaf_vertices;
+        match self.algorithm {
+            TriangleAlgorithm::Watertight => self.nearest_by(ray, t_max, v, |_, sr, t, tm| watertight(sr, t, tm)),
+            alg => self.nearest_by(ray, t_max, v, |ray, sr, t, tm| intersect_with(alg, ray, sr, t, tm)),
+        }
+    }
+
+    /// The nearest hit by `test` over the leaf-order triangles `verts`.
+    #[inline(always)]
+    fn nearest_by(
+        &self,
+        ray: &Ray,
+        t_max: f64,
+        verts: &[[Vec3; 3]],
+        test: impl Fn(&Ray, &ShearedRay, &[Vec3; 3], f64) -> Option<(f64, [f64; 2])>,
+    ) -> Option<Hit> {
         let sr = ShearedRay::new(ray);
-        let d = &*self.data;
-        let order = d.bvh.prim_order();
+        let bvh = &self.data.bvh;
+        let order = bvh.prim_order();
         // Degenerate triangles are not in the BVH.
-        d.bvh
-            .traverse_nearest_slots(ray, t_max, |s, tm| {
-                intersect_with(self.algorithm, ray, &sr, &d.leaf_vertices[s], tm).map(|(t, uv)| Hit {
-                    t,
-                    uv,
-                    prim: order[s],
-                })
-            })
-            .map(|(_, h)| h)
+        bvh.traverse_nearest_slots_fetching(
+            ray,
+            t_max,
+            |s, n| prefetch(&verts[s..s + n]),
+            |s, tm| test(ray, &sr, &verts[s], tm).map(|(t, uv)| Hit { t, uv, prim: order[s] }),
+        )
+        .map(|(_, h)| h)
     }
 
     /// Any hit (shadow feelers), stopping at the first triangle found.
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
+        let v = &self.data.leaf_vertices;
+        match self.algorithm {
+            TriangleAlgorithm::Watertight => self.any_by(ray, t_max, v, |_, sr, t, tm| watertight(sr, t, tm).is_some()),
+            alg => self.any_by(ray, t_max, v, |ray, sr, t, tm| occluded_with(alg, ray, sr, t, tm)),
+        }
+    }
+
+    /// Whether `test` finds any of the leaf-order triangles `verts` hit.
+    #[inline(always)]
+    fn any_by(
+        &self,
+        ray: &Ray,
+        t_max: f64,
+        verts: &[[Vec3; 3]],
+        test: impl Fn(&Ray, &ShearedRay, &[Vec3; 3], f64) -> bool,
+    ) -> bool {
         let sr = ShearedRay::new(ray);
-        let d = &*self.data;
-        d.bvh.traverse_any_slots(ray, t_max, |s, tm| occluded_with(self.algorithm, ray, &sr, &d.leaf_vertices[s], tm))
+        self.data.bvh.traverse_any_slots_fetching(
+            ray,
+            t_max,
+            |s, n| prefetch(&verts[s..s + n]),
+            |s, tm| test(ray, &sr, &verts[s], tm),
+        )
     }
 
     /// Surface record of a hit.
