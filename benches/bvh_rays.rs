@@ -185,7 +185,7 @@ fn main() {
     let data = MeshData::new(positions, None, None, w.tris.clone()).expect("valid mesh");
     let tb = tb.elapsed().as_secs_f64();
     println!(
-        "prism: sphere {nphi} x {}, {} triangles, {} vertices; mesh + BVH build (1 thread): {tb:.3} s, {} nodes",
+        "prism: sphere {nphi} x {}, {} triangles, {} vertices; mesh + BVH build (rayon, all threads): {tb:.3} s, {} eight-wide nodes",
         nphi / 2,
         data.triangle_count(),
         data.positions().len(),
