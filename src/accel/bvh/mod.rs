@@ -66,10 +66,21 @@ struct Node {
 }
 
 /// `x` rounded down to an f32 (the largest f32 ≤ x).
+#[inline(always)]
 fn f32_down(x: f64) -> f32 {
     let f = x as f32;
     if f as f64 > x {
-        f.next_down()
+        // The next f32 below f (f > x, so f is not −∞ or NaN): one step of the bit pattern
+        // away from zero for f < 0, towards it for f > 0 (+∞ steps to f32::MAX), and the
+        // smallest negative subnormal from ±0.
+        let b = f.to_bits();
+        f32::from_bits(if f > 0.0 {
+            b - 1
+        } else if f < 0.0 {
+            b + 1
+        } else {
+            0x8000_0001
+        })
     } else {
         f
     }
@@ -78,12 +89,7 @@ fn f32_down(x: f64) -> f32 {
 /// `x` rounded up to an f32 (the smallest f32 ≥ x).
 #[inline(always)]
 fn f32_up(x: f64) -> f32 {
-    let f = x as f32;
-    if (f as f64) < x {
-        f.next_up()
-    } else {
-        f
-    }
+    -f32_down(-x)
 }
 
 impl Node {
@@ -127,7 +133,7 @@ struct SlabRay {
 }
 
 impl SlabRay {
-    #[inline]
+    #[inline(always)]
     fn new(ray: &Ray) -> Self {
         let inv = Vec3::ONE / ray.dir;
         let (mut r, o) = (SlabRay { o_near: [0.0; 3], o_far: [0.0; 3], inv_dir: [0.0; 3], near: [0; 3] }, ray.origin);

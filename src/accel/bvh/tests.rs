@@ -310,3 +310,36 @@ fn slab_test_is_conservative_for_grazing_rays() {
     }
     assert_eq!(misses, 0);
 }
+
+#[test]
+fn f32_rounding_to_the_safe_side_matches_next_up_and_down() {
+    let reference_down = |x: f64| {
+        let f = x as f32;
+        if f as f64 > x {
+            f.next_down()
+        } else {
+            f
+        }
+    };
+    let reference_up = |x: f64| {
+        let f = x as f32;
+        if (f as f64) < x {
+            f.next_up()
+        } else {
+            f
+        }
+    };
+    let mut xs = vec![0.0, -0.0, 1e-300, -1e-300, 1e-45, -1e-45, 1.0, -1.0, 0.1, -0.1, 3e38, -3e38, 4e38, -4e38];
+    xs.extend([f64::INFINITY, f64::NEG_INFINITY, f32::MAX as f64, f32::MIN_POSITIVE as f64 * 0.5]);
+    let mut rng = Rng(7);
+    for _ in 0..100_000 {
+        let e = (rng.next() * 80.0 - 40.0) as i32;
+        xs.push((rng.next() * 2.0 - 1.0) * 10f64.powi(e));
+    }
+    for x in xs {
+        let (d, u) = (f32_down(x), f32_up(x));
+        assert_eq!(d.to_bits(), reference_down(x).to_bits(), "down {x:e}");
+        assert_eq!(u.to_bits(), reference_up(x).to_bits(), "up {x:e}");
+        assert!(d as f64 <= x && u as f64 >= x, "{x:e}");
+    }
+}
