@@ -23,6 +23,12 @@ pub const PARALLEL_EPS: f64 = 1e-14;
 /// (camera up, light direction, normals): below it the scene is rejected.
 pub const MIN_VECTOR_LENGTH: f64 = 1e-12;
 
+/// Relative rounding bound of the sphere's cheap miss test b² − |d|²(|c − o|² − r²) < 0
+/// (dimensionless, times |d|²(|c − o|² + r²)): the dot products and squares each carry a
+/// few ε of error relative to those magnitudes (b² ≤ |d|²|c − o|² by Cauchy–Schwarz); 16ε
+/// covers them with margin, so only certain misses are rejected there.
+pub const SPHERE_REJECT_REL: f64 = 16.0 * f64::EPSILON;
+
 /// Minimum path weight default (dimensionless): a branch whose accumulated weight falls
 /// below this contributes less than half an 8-bit code value at full white, so it is cut.
 pub const DEFAULT_MIN_WEIGHT: f64 = 1e-3;

@@ -22,7 +22,7 @@
 
 use super::{Hit, LocalSurface};
 use crate::accel::Aabb;
-use crate::math::fp::T_HIT_MIN;
+use crate::math::fp::{SPHERE_REJECT_REL, T_HIT_MIN};
 use crate::math::{Ray, Vec3};
 
 /// Which ray–sphere test to use.
@@ -68,9 +68,30 @@ impl Sphere {
         }
     }
 
-    /// The geometric test: both roots, or `None` on an early exit.
+    /// The geometric test: both roots, or `None` on an early exit. Most rays that reach a
+    /// sphere's test miss it, so a miss is first decided without a square root or a
+    /// division where that is certain: the sphere behind an outside origin (o→c·d < 0),
+    /// or b² − |d|²(|c − o|² − r²) below its rounding bound (`fp::SPHERE_REJECT_REL`).
+    /// Rays it cannot decide go to `geometric_precise`, whose answer it never changes.
     #[inline]
     fn geometric(&self, ray: &Ray) -> Option<(f64, f64)> {
+        let oc = self.center - ray.origin;
+        let r2 = self.radius * self.radius;
+        let l2 = oc.length_squared();
+        let b = oc.dot(ray.dir);
+        if b < 0.0 && l2 > r2 {
+            return None;
+        }
+        let dd = ray.dir.length_squared();
+        if b * b - dd * (l2 - r2) < -SPHERE_REJECT_REL * dd * (l2 + r2) {
+            return None;
+        }
+        self.geometric_precise(ray)
+    }
+
+    /// The geometric test without the cheap rejection.
+    #[inline]
+    fn geometric_precise(&self, ray: &Ray) -> Option<(f64, f64)> {
         let dd = ray.dir.length_squared();
         let inv_len = 1.0 / dd.sqrt();
         let dn = ray.dir * inv_len;
@@ -143,6 +164,28 @@ impl Sphere {
 mod tests {
     use super::super::{testing, Shape};
     use super::*;
+
+    #[test]
+    fn the_cheap_rejection_never_changes_the_answer() {
+        let mut rng = crate::shapes::testing::Rng(11);
+        let mut rejected = 0;
+        for i in 0..200_000 {
+            let scale = 10f64.powi((i % 9) as i32 - 4);
+            let s = Sphere::new(Vec3::new(rng.next(), rng.next(), rng.next()) * 4.0 * scale, (0.05 + rng.next()) * scale);
+            let o = Vec3::new(rng.next(), rng.next(), rng.next()) * 8.0 * scale - Vec3::splat(2.0 * scale);
+            // Aim near the sphere's rim so that many rays graze it.
+            let rim = s.center + Vec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5).normalize() * s.radius;
+            let off = Vec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5) * s.radius;
+            let off = if i % 2 == 0 { off * 1e-9 } else { off };
+            let dir = (rim + off - o) * (0.5 + 2.0 * rng.next());
+            let ray = Ray::new(o, dir);
+            let (fast, precise) = (s.geometric(&ray), s.geometric_precise(&ray));
+            assert_eq!(fast, precise, "{s:?} {ray:?}");
+            rejected += (precise.is_none()) as u32;
+        }
+        // The rays test both answers, half of them within 1e-9 of the rim.
+        assert!(rejected > 20_000 && rejected < 180_000, "{rejected}");
+    }
 
     fn both(c: Vec3, r: f64) -> [Sphere; 2] {
         [

@@ -56,7 +56,7 @@ pub struct Spectrum {
     rgb: [f64; 3],
     /// The spectrum resampled at 1 nm over 360–830 nm, which rendering interpolates with
     /// the packet's precomputed knots (None for constants).
-    dense: Option<Arc<Vec<f64>>>,
+    dense: Option<Arc<[f64; DENSE_ROWS]>>,
 }
 
 fn y_of(f: impl Fn(f64) -> f64) -> f64 {
@@ -112,7 +112,13 @@ impl Spectrum {
     fn densify(&mut self) {
         self.dense = match self.repr {
             Repr::Constant(_) => None,
-            _ => Some(Arc::new((0..DENSE_ROWS).map(|i| self.eval(LAMBDA_MIN_NM + i as f64)).collect())),
+            _ => {
+                let mut t = [0.0; DENSE_ROWS];
+                for (i, v) in t.iter_mut().enumerate() {
+                    *v = self.eval(LAMBDA_MIN_NM + i as f64);
+                }
+                Some(Arc::new(t))
+            }
         };
     }
 
@@ -218,7 +224,7 @@ impl Spectrum {
         match &self.dense {
             Some(d) => {
                 for i in 0..L {
-                    let k = wl.knot[i] as usize;
+                    let k = (wl.knot[i] as usize).min(DENSE_ROWS - 2);
                     let f = wl.frac[i];
                     out[i] = d[k] + (d[k + 1] - d[k]) * f;
                 }
