@@ -170,8 +170,9 @@ mod tests {
         let mut rng = crate::shapes::testing::Rng(11);
         let mut rejected = 0;
         for i in 0..200_000 {
-            let scale = 10f64.powi((i % 9) as i32 - 4);
-            let s = Sphere::new(Vec3::new(rng.next(), rng.next(), rng.next()) * 4.0 * scale, (0.05 + rng.next()) * scale);
+            let scale = 10f64.powi(i % 9 - 4);
+            let s =
+                Sphere::new(Vec3::new(rng.next(), rng.next(), rng.next()) * 4.0 * scale, (0.05 + rng.next()) * scale);
             let o = Vec3::new(rng.next(), rng.next(), rng.next()) * 8.0 * scale - Vec3::splat(2.0 * scale);
             // Aim near the sphere's rim so that many rays graze it.
             let rim = s.center + Vec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5).normalize() * s.radius;

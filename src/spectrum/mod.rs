@@ -77,23 +77,46 @@ impl<const L: usize> SampledWavelengths<L> {
     /// reciprocals (0 for padding lanes); knots and importance are found here.
     #[inline]
     pub(crate) fn from_lambdas(lambda_nm: [f64; L], pdf: [f64; L], inv_pdf: [f64; L], mask: u64) -> Self {
-        let mut knot = [0u16; L];
-        let mut frac = [0.0; L];
-        let mut imp = [0.0; L];
         let lanes = pdf.iter().map(|&p| (p > 0.0) as u16).sum::<u16>();
+        let mut wl = Self::spectral_empty(lanes, mask);
         let bound = importance_bound();
         let inv_n = 1.0 / lanes.max(1) as f64;
         for i in 0..L {
-            // x ∈ [0, 470] (NaN → 0 by the cast); the cast to i32, cheaper than to usize
-            // on x86-64, is a floor there.
-            let x = (lambda_nm[i] - LAMBDA_MIN_NM).clamp(0.0, LAMBDA_MAX_NM - LAMBDA_MIN_NM);
-            let k = ((x as i32).max(0) as usize).min(DENSE_ROWS - 2);
-            let f = x - k as f64;
-            let (b0, b1) = (bound[k], bound[k + 1]);
-            (knot[i], frac[i]) = (k as u16, f);
-            imp[i] = (b0 + (b1 - b0) * f) * (inv_pdf[i] * inv_n);
+            wl.set_lane(i, lambda_nm[i], pdf[i], inv_pdf[i] * inv_n, bound);
         }
-        SampledWavelengths { lambda_nm, pdf, mask, mode: Mode::Spectral, knot, frac, lanes, imp }
+        wl
+    }
+
+    /// A spectral packet whose lanes are all padding (360 nm, zero density), to be filled
+    /// by `set_lane`; `lanes` is the count that will carry light.
+    #[inline(always)]
+    fn spectral_empty(lanes: u16, mask: u64) -> Self {
+        SampledWavelengths {
+            lambda_nm: [LAMBDA_MIN_NM; L],
+            pdf: [0.0; L],
+            mask,
+            mode: Mode::Spectral,
+            knot: [0; L],
+            frac: [0.0; L],
+            lanes,
+            imp: [0.0; L],
+        }
+    }
+
+    /// Lane `i` at `lambda_nm` with density `pdf`, and 1/(pdf·n) for its importance, n
+    /// the carrying lanes (`importance_bound` interpolated at the lane's knot).
+    #[inline(always)]
+    fn set_lane(&mut self, i: usize, lambda_nm: f64, pdf: f64, inv_pdf_n: f64, bound: &[f64; DENSE_ROWS]) {
+        // x ∈ [0, 470] (NaN → 0 by the cast); the cast to i32, cheaper than to usize
+        // on x86-64, is a floor there.
+        let x = (lambda_nm - LAMBDA_MIN_NM).clamp(0.0, LAMBDA_MAX_NM - LAMBDA_MIN_NM);
+        let k = ((x as i32).max(0) as usize).min(DENSE_ROWS - 2);
+        let f = x - k as f64;
+        self.lambda_nm[i] = lambda_nm;
+        self.pdf[i] = pdf;
+        self.knot[i] = k as u16;
+        self.frac[i] = f;
+        self.imp[i] = (bound[k] + (bound[k + 1] - bound[k]) * f) * inv_pdf_n;
     }
 
     /// Lanes for RGB mode (`L` must be 3).
