@@ -276,6 +276,41 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         SampledSpectrum::zero()
     }
 
+    /// The refracted ray of the lanes in `group` (one direction), its radiance merged into
+    /// `lt`; pruned when its share of the sample weighs less than `min_weight`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn refract_group<const L: usize>(
+        &mut self,
+        si: &SurfaceInteraction,
+        n: Vec3,
+        dir: Vec3,
+        group: u64,
+        wl: &SampledWavelengths<L>,
+        wt: SampledSpectrum<L>,
+        depth: u32,
+        media_t: MediumStack,
+        node: NodeId,
+        lt: &mut SampledSpectrum<L>,
+    ) {
+        if wt.max_in(group) * wl.share(group) < self.opts.min_weight {
+            return;
+        }
+        let ray_t = Ray::new(si.spawn(n, dir), dir);
+        if L > 1 && group.count_ones() == 1 {
+            // One wavelength on its own: trace it as a one-lane packet, so its subtree does
+            // one lane's arithmetic instead of L masked lanes'.
+            let i = group.trailing_zeros() as usize;
+            let w1 = SampledSpectrum([wt[i]]);
+            let r = self.trace(&ray_t, &wl.lane(i), RayKind::Refracted, depth + 1, w1, media_t, Some(node));
+            lt[i] = r[0];
+        } else {
+            let sub = wl.with_mask(group);
+            let r = self.trace(&ray_t, &sub, RayKind::Refracted, depth + 1, wt, media_t, Some(node));
+            lt.merge_lanes(&r, group);
+        }
+    }
+
     /// Local shading plus the reflected and refracted subtrees at `si`.
     #[allow(clippy::too_many_arguments)]
     fn shade<const L: usize>(
@@ -304,7 +339,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         if has_phong {
             let has_specular = !m.specular.is_zero();
             let ks = m.specular.sample(wl);
-            let imp = wl.importance();
+            let imp = SampledSpectrum(wl.importance());
             for (li, light) in scene.lights.iter().enumerate() {
                 if light.emission().is_zero() {
                     continue; // a dark light adds nothing: no feeler
@@ -322,8 +357,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
                 };
                 let e = light.emission().sample(wl) * ls.scale;
                 let unblocked = (cd * fd + ks * fs) * e;
-                let reach = (0..L).filter(|&i| wl.is_active(i)).map(|i| unblocked[i] * weight[i] * imp[i]);
-                if reach.fold(0.0, f64::max) < fp::FEELER_CUTOFF {
+                if (unblocked * weight * imp).max_in(wl.mask) < fp::FEELER_CUTOFF {
                     continue;
                 }
                 let origin = si.spawn(n, ls.to_light);
@@ -368,11 +402,13 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         let d = ray.dir.normalize();
 
         // Per-lane Fresnel and refracted direction. Non-dispersive interfaces evaluate
-        // once and share the answer.
+        // once and share the answer (`uniform`: one direction for every lane, and no
+        // per-lane directions are kept).
         let uniform = (0..L).all(|i| n1[i] == n1[0] && n2[i] == n2[0]);
         let mut kr = rs;
         let mut kt = SampledSpectrum::zero();
         let mut dirs: [Option<Vec3>; L] = [None; L];
+        let mut shared_dir: Option<Vec3> = None;
         if transparent {
             let eval = |i: usize| -> (f64, Option<Vec3>) {
                 let t = snell::refract(d, n, n1[i] / n2[i]);
@@ -390,24 +426,20 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
             };
             if uniform {
                 let (f, t) = eval(0);
+                let pass = if t.is_some() { 1.0 - f } else { 0.0 };
                 for i in 0..L {
                     kr[i] += rt[i] * f;
-                    kt[i] = rt[i] * (1.0 - f);
-                    dirs[i] = t;
+                    kt[i] = rt[i] * pass;
                 }
+                shared_dir = t;
             } else {
                 for i in 0..L {
                     if wl.is_active(i) {
                         let (f, t) = eval(i);
                         kr[i] += rt[i] * f;
-                        kt[i] = rt[i] * (1.0 - f);
+                        kt[i] = if t.is_some() { rt[i] * (1.0 - f) } else { 0.0 };
                         dirs[i] = t;
                     }
-                }
-            }
-            for i in 0..L {
-                if dirs[i].is_none() {
-                    kt[i] = 0.0;
                 }
             }
         }
@@ -431,38 +463,30 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
                     pending &= !(1 << i);
                 }
             }
+            let wt = weight * kt;
             let mut lt = SampledSpectrum::zero();
-            while pending != 0 {
-                let first = pending.trailing_zeros() as usize;
-                let dir = dirs[first].expect("lanes with k_t > 0 refract");
-                let mut group = 0u64;
-                for i in first..L {
-                    if pending & (1 << i) != 0 {
-                        let di = dirs[i].expect("pending lanes refract");
-                        let same = di == dir
-                            || (self.opts.split_tolerance > 0.0 && di.angle_between(dir) <= self.opts.split_tolerance);
-                        if same {
-                            group |= 1 << i;
+            if uniform {
+                if let (Some(dir), true) = (shared_dir, pending != 0) {
+                    self.refract_group(si, n, dir, pending, wl, wt, depth, media_t, node, &mut lt);
+                }
+            } else {
+                while pending != 0 {
+                    let first = pending.trailing_zeros() as usize;
+                    let dir = dirs[first].expect("lanes with k_t > 0 refract");
+                    let mut group = 0u64;
+                    for i in first..L {
+                        if pending & (1 << i) != 0 {
+                            let di = dirs[i].expect("pending lanes refract");
+                            let same = di == dir
+                                || (self.opts.split_tolerance > 0.0
+                                    && di.angle_between(dir) <= self.opts.split_tolerance);
+                            if same {
+                                group |= 1 << i;
+                            }
                         }
                     }
-                }
-                pending &= !group;
-                let wt = weight * kt;
-                if wt.max_in(group) * wl.share(group) < self.opts.min_weight {
-                    continue;
-                }
-                let ray_t = Ray::new(si.spawn(n, dir), dir);
-                if L > 1 && group.count_ones() == 1 {
-                    // One wavelength on its own: trace it as a one-lane packet, so its
-                    // subtree does one lane's arithmetic instead of L masked lanes'.
-                    let i = group.trailing_zeros() as usize;
-                    let w1 = SampledSpectrum([wt[i]]);
-                    let r = self.trace(&ray_t, &wl.lane(i), RayKind::Refracted, depth + 1, w1, media_t, Some(node));
-                    lt[i] = r[0];
-                } else {
-                    let sub = wl.with_mask(group);
-                    let r = self.trace(&ray_t, &sub, RayKind::Refracted, depth + 1, wt, media_t, Some(node));
-                    lt.merge_lanes(&r, group);
+                    pending &= !group;
+                    self.refract_group(si, n, dir, group, wl, wt, depth, media_t, node, &mut lt);
                 }
             }
             l += kt * lt;
