@@ -224,11 +224,8 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         // lies there: the opaque object that blocked the last feeler to this light is
         // tried first (the shadow cache of `Scene::occluded_hinted`).
         let hint = self.shadow_cache.get(light).copied().unwrap_or(u32::MAX);
-        if (hint as usize) < scene.objects.len() {
-            self.stats.tests += 1;
-            if scene.object_occludes(hint as usize, feeler, distance) {
-                return SampledSpectrum::zero();
-            }
+        if scene.hint_occludes(hint, feeler, distance, &mut self.stats) {
+            return SampledSpectrum::zero();
         }
         let mut t = SampledSpectrum::splat(1.0);
         let mut ray = *feeler;

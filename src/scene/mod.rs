@@ -250,11 +250,7 @@ impl Scene {
         let mut tests = 0u64;
         let r = self.bvh.traverse_any(ray, t_max, |prim, t| {
             tests += 1;
-            let o = &self.objects[prim as usize];
-            match &o.transform {
-                None => o.shape.occluded(ray, t),
-                Some(m) => o.shape.occluded(&m.ray_to_object(ray), t),
-            }
+            self.object_occludes(prim as usize, ray, t)
         });
         stats.tests += tests;
         r
@@ -270,24 +266,32 @@ impl Scene {
         }
     }
 
+    /// Whether the object in a shadow-cache `hint` (`u32::MAX`: none) lies on the ray
+    /// before `t_max`; counts the test.
+    #[inline]
+    pub fn hint_occludes(&self, hint: u32, ray: &Ray, t_max: f64, stats: &mut Stats) -> bool {
+        if (hint as usize) < self.objects.len() {
+            stats.tests += 1;
+            self.object_occludes(hint as usize, ray, t_max)
+        } else {
+            false
+        }
+    }
+
     /// `occluded`, trying first the object in `hint` (the last occluder of a feeler to the
     /// same light: Haines & Greenberg's shadow cache, "The light buffer", IEEE CG&A 6(9),
     /// 1986), and leaving there the object that blocked this one. The answer is the same as
     /// `occluded`'s; only the work to find it changes. `u32::MAX` is an empty hint.
     #[inline]
     pub fn occluded_hinted(&self, ray: &Ray, t_max: f64, hint: &mut u32, stats: &mut Stats) -> bool {
-        let test = |prim: u32, t: f64| self.object_occludes(prim as usize, ray, t);
-        if (*hint as usize) < self.objects.len() {
-            stats.tests += 1;
-            if test(*hint, t_max) {
-                return true;
-            }
+        if self.hint_occludes(*hint, ray, t_max, stats) {
+            return true;
         }
         let mut tests = 0u64;
         let mut blocker = u32::MAX;
         let r = self.bvh.traverse_any(ray, t_max, |prim, t| {
             tests += 1;
-            let hit = test(prim, t);
+            let hit = self.object_occludes(prim as usize, ray, t);
             if hit {
                 blocker = prim;
             }

@@ -75,18 +75,24 @@ impl Sphere {
     /// Rays it cannot decide go to `geometric_precise`, whose answer it never changes.
     #[inline]
     fn geometric(&self, ray: &Ray) -> Option<(f64, f64)> {
+        if self.certain_miss(ray) {
+            return None;
+        }
+        self.geometric_precise(ray)
+    }
+
+    /// Whether the ray certainly misses, decided without a square root or a division.
+    #[inline]
+    fn certain_miss(&self, ray: &Ray) -> bool {
         let oc = self.center - ray.origin;
         let r2 = self.radius * self.radius;
         let l2 = oc.length_squared();
         let b = oc.dot(ray.dir);
         if b < 0.0 && l2 > r2 {
-            return None;
+            return true;
         }
         let dd = ray.dir.length_squared();
-        if b * b - dd * (l2 - r2) < -SPHERE_REJECT_REL * dd * (l2 + r2) {
-            return None;
-        }
-        self.geometric_precise(ray)
+        b * b - dd * (l2 - r2) < -SPHERE_REJECT_REL * dd * (l2 + r2)
     }
 
     /// The geometric test without the cheap rejection.
@@ -140,11 +146,10 @@ impl Sphere {
     /// Surface at a hit: outward normal (p − c)/r.
     #[inline]
     pub fn surface(&self, ray: &Ray, hit: &Hit) -> LocalSurface {
-        let p = ray.at(hit.t);
-        let n = ((p - self.center) / self.radius).normalize();
-        let u = 0.5 + n.z.atan2(n.x) / std::f64::consts::TAU;
-        let v = n.y.clamp(-1.0, 1.0).acos() / std::f64::consts::PI;
-        LocalSurface::flat(p, n, [u, v])
+        let mut s = self.surface_without_uv(ray, hit);
+        let n = s.n;
+        s.uv = [0.5 + n.z.atan2(n.x) / std::f64::consts::TAU, n.y.clamp(-1.0, 1.0).acos() / std::f64::consts::PI];
+        s
     }
 
     /// `surface` without texture coordinates (`uv` = [0, 0]).
@@ -168,7 +173,7 @@ mod tests {
     #[test]
     fn the_cheap_rejection_never_changes_the_answer() {
         let mut rng = crate::shapes::testing::Rng(11);
-        let mut rejected = 0;
+        let (mut rejected, mut cheap) = (0, 0);
         for i in 0..200_000 {
             let scale = 10f64.powi(i % 9 - 4);
             let s =
@@ -182,10 +187,14 @@ mod tests {
             let ray = Ray::new(o, dir);
             let (fast, precise) = (s.geometric(&ray), s.geometric_precise(&ray));
             assert_eq!(fast, precise, "{s:?} {ray:?}");
+            assert!(!s.certain_miss(&ray) || precise.is_none(), "{s:?} {ray:?}");
             rejected += (precise.is_none()) as u32;
+            cheap += s.certain_miss(&ray) as u32;
         }
-        // The rays test both answers, half of them within 1e-9 of the rim.
+        // The rays test both answers, half of them within 1e-9 of the rim, and the cheap
+        // test decides most of the misses.
         assert!(rejected > 20_000 && rejected < 180_000, "{rejected}");
+        assert!(cheap > rejected / 2, "{cheap} of {rejected}");
     }
 
     fn both(c: Vec3, r: f64) -> [Sphere; 2] {

@@ -21,9 +21,9 @@
 //! Alda (2009, "An improved technique for full spectral rendering", JWSCG 17) as pbrt-v4
 //! samples it (`SampleVisibleWavelengths`, `src/pbrt/util/spectrum.h`):
 //! p(λ) ∝ 1/cosh²(0.0072·(λ − 538 nm)), normalised here over 360–830 nm (pbrt's 0.0039398),
-//! averaged over each 1 nm bin: the tabulated density has the closed-form CDF (tanh) at
-//! every whole nanometre and is constant in between, so drawing a lane costs a guide-table
-//! lookup instead of an atanh, and the bin is the lane's knot in the 1 nm tables.
+//! tabulated: its inverse CDF is the closed form (atanh) at u = j/1024 and linear in
+//! between, so the density is constant on each of the 1024 cells, equal to the closed
+//! form's mean there, and drawing a lane costs one table read instead of an atanh.
 
 use super::{lane_mask, SampledWavelengths, LAMBDA_MAX_NM, LAMBDA_MIN_NM};
 use std::sync::OnceLock;
@@ -116,6 +116,17 @@ fn visible_cells() -> &'static [Cell; VISIBLE_CELLS] {
     })
 }
 
+/// F⁻¹(u) of the visible table at `u ∈ [0, 1]`, and its cell.
+#[inline(always)]
+fn visible_at(cells: &[Cell; VISIBLE_CELLS], u: f64) -> (f64, &Cell) {
+    // x ∈ [0, C] (NaN → 0 by the cast); the cast to i32, cheaper than to usize on x86-64,
+    // is a floor there.
+    let x = (u * VISIBLE_CELLS as f64).clamp(0.0, VISIBLE_CELLS as f64);
+    let j = ((x as i32).max(0) as usize).min(VISIBLE_CELLS - 1);
+    let c = &cells[j];
+    ((c.lambda0 + (x - j as f64) * c.width).min(LAMBDA_MAX_NM), c)
+}
+
 /// The cell of the visible table that holds `lambda_nm` (in range).
 fn visible_cell_of(lambda_nm: f64) -> usize {
     let cells = visible_cells();
@@ -170,10 +181,7 @@ impl LambdaPdf {
         match self {
             LambdaPdf::Uniform => (LAMBDA_MIN_NM + u * RANGE_NM, RANGE_NM),
             LambdaPdf::Visible => {
-                let x = u * VISIBLE_CELLS as f64;
-                let j = (x as usize).min(VISIBLE_CELLS - 1);
-                let c = visible_cells()[j];
-                let l = (c.lambda0 + (x - j as f64) * c.width).min(LAMBDA_MAX_NM);
+                let (l, c) = visible_at(visible_cells(), u);
                 (l, c.inv_pdf)
             }
         }
@@ -201,15 +209,11 @@ impl<const L: usize> SampledWavelengths<L> {
                         }
                     }
                     LambdaPdf::Visible => {
+                        // The table is fetched once for all lanes.
                         let cells = visible_cells();
-                        let scale = inv_n * VISIBLE_CELLS as f64;
                         for i in 0..n {
-                            // (i + u)/n ∈ [0, 1) for u ∈ [0, 1): its cell is in range.
-                            let x = ((i as f64 + u) * scale).clamp(0.0, VISIBLE_CELLS as f64);
-                            let j = ((x as i32).max(0) as usize).min(VISIBLE_CELLS - 1);
-                            let c = cells[j];
-                            lambda_nm[i] = (c.lambda0 + (x - j as f64) * c.width).min(LAMBDA_MAX_NM);
-                            (pdf[i], inv_pdf[i]) = (c.pdf, c.inv_pdf);
+                            let (l, c) = visible_at(cells, (i as f64 + u) * inv_n);
+                            (lambda_nm[i], pdf[i], inv_pdf[i]) = (l, c.pdf, c.inv_pdf);
                         }
                     }
                 }

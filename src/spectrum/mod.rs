@@ -122,26 +122,15 @@ impl<const L: usize> SampledWavelengths<L> {
     /// Lanes for RGB mode (`L` must be 3).
     pub fn rgb() -> Self {
         debug_assert_eq!(L, 3);
-        // Built directly (a packet per camera sample): RGB lanes need no importance.
-        let mut lambda_nm = [0.0; L];
-        lambda_nm.copy_from_slice(&RGB_LANE_LAMBDA_NM[..L]);
-        let mut knot = [0u16; L];
-        let mut frac = [0.0; L];
-        for i in 0..L {
-            let x = lambda_nm[i] - LAMBDA_MIN_NM;
-            knot[i] = x as u16;
-            frac[i] = x - knot[i] as f64;
+        // Knots as for a spectral lane; every RGB lane has importance 1.
+        let mut wl = Self::spectral_empty(L as u16, lane_mask(L));
+        let bound = importance_bound();
+        for (i, &l) in RGB_LANE_LAMBDA_NM.iter().enumerate().take(L) {
+            wl.set_lane(i, l, 1.0, 0.0, bound);
         }
-        SampledWavelengths {
-            lambda_nm,
-            pdf: [1.0; L],
-            mask: lane_mask(L),
-            mode: Mode::Rgb,
-            knot,
-            frac,
-            lanes: L as u16,
-            imp: [1.0; L],
-        }
+        wl.mode = Mode::Rgb;
+        wl.imp = [1.0; L];
+        wl
     }
 
     /// One wavelength only, in lane 0 (for `prism tree --wavelength`).
@@ -188,7 +177,7 @@ impl<const L: usize> SampledWavelengths<L> {
 
     /// Per lane, an upper bound on how much one unit of the lane's radiance moves any
     /// linear sRGB channel of the pixel sample: 1 for RGB lanes; for a wavelength λ,
-    /// b(λ)/(p(λ)·n) with n the carrying lanes and b the bound of `IMPORTANCE_BOUND`
+    /// b(λ)/(p(λ)·n) with n the carrying lanes and b the bound of `importance_bound`
     /// interpolated between the 1 nm rows. 0 for padding lanes.
     #[inline]
     pub fn importance(&self) -> [f64; L] {
