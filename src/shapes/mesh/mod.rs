@@ -56,7 +56,45 @@ pub struct MeshData {
     /// The vertices of the BVH's triangles in its leaf order (`Bvh::prim_order`), so a
     /// leaf's triangles are read from one contiguous run instead of through two indices
     /// (the walk is bound by memory latency on large meshes).
-    leaf_vertices: Vec<[Vec3; 3]>,
+    leaf_vertices: LeafVertices,
+}
+
+/// A mesh's leaf-order triangle vertices, in f32 when every position coordinate is an f32
+/// exactly (meshes from f32 formats such as glTF, or rounded to f32 on purpose): half the
+/// bytes a walk fetches, and widened back to the very same f64 values, so the tests and
+/// their answers are unchanged. Otherwise f64.
+#[derive(Clone)]
+enum LeafVertices {
+    F64(Vec<[Vec3; 3]>),
+    F32(Vec<[[f32; 3]; 3]>),
+}
+
+impl LeafVertices {
+    fn new(tris: impl Iterator<Item = [Vec3; 3]>, exact_f32: bool) -> Self {
+        if exact_f32 {
+            LeafVertices::F32(tris.map(|t| t.map(|v| [v.x as f32, v.y as f32, v.z as f32])).collect())
+        } else {
+            LeafVertices::F64(tris.collect())
+        }
+    }
+
+    fn heap_bytes(&self) -> usize {
+        match self {
+            LeafVertices::F64(v) => v.capacity() * std::mem::size_of::<[Vec3; 3]>(),
+            LeafVertices::F32(v) => v.capacity() * std::mem::size_of::<[[f32; 3]; 3]>(),
+        }
+    }
+}
+
+/// Whether `x` is an f32 exactly (so storing it as one loses nothing).
+fn is_f32(x: f64) -> bool {
+    x as f32 as f64 == x
+}
+
+/// The triangle at leaf slot `s` of `v`, in f64.
+#[inline(always)]
+fn widen(v: &[[f32; 3]; 3]) -> [Vec3; 3] {
+    v.map(|p| Vec3::new(p[0] as f64, p[1] as f64, p[2] as f64))
 }
 
 impl PartialEq for MeshData {
@@ -150,7 +188,8 @@ impl MeshData {
         let bvh = Bvh::build(&boxes);
         let build_time = start.elapsed();
         drop(boxes);
-        let leaf_vertices = bvh.prim_order().iter().map(|&i| tri(&indices[i as usize])).collect();
+        let exact_f32 = positions.iter().all(|p| is_f32(p.x) && is_f32(p.y) && is_f32(p.z));
+        let leaf_vertices = LeafVertices::new(bvh.prim_order().iter().map(|&i| tri(&indices[i as usize])), exact_f32);
         Ok(MeshData { bvh, positions, normals, uvs, indices, degenerate, bounds, closed, build_time, leaf_vertices })
     }
 
@@ -166,7 +205,7 @@ impl MeshData {
             + self.normals.as_ref().map_or(0, |n| n.capacity() * size_of::<Vec3>())
             + self.uvs.as_ref().map_or(0, |t| t.capacity() * size_of::<[f64; 2]>())
             + self.indices.capacity() * size_of::<[u32; 3]>()
-            + self.leaf_vertices.capacity() * size_of::<[Vec3; 3]>()
+            + self.leaf_vertices.heap_bytes()
             + self.degenerate.capacity()
     }
 
@@ -318,20 +357,32 @@ impl Mesh {
     pub fn intersect(&self, ray: &Ray, t_max: f64) -> Option<Hit> {
         // The default test gets walks of its own with the test inlined (no dispatch per
         // triangle); the others share them.
-        let v = &self.data.leaf_vertices;
-        match self.algorithm {
-            TriangleAlgorithm::Watertight => self.nearest_by(ray, t_max, v, |_, sr, t, tm| watertight(sr, t, tm)),
-            alg => self.nearest_by(ray, t_max, v, |ray, sr, t, tm| intersect_with(alg, ray, sr, t, tm)),
+        use LeafVertices::{F32, F64};
+        match (self.algorithm, &self.data.leaf_vertices) {
+            (TriangleAlgorithm::Watertight, F64(v)) => {
+                self.nearest_by(ray, t_max, v, |s| &v[s], |_, sr, t, tm| watertight(sr, t, tm))
+            }
+            (TriangleAlgorithm::Watertight, F32(v)) => {
+                self.nearest_by(ray, t_max, v, |s| widen(&v[s]), |_, sr, t, tm| watertight(sr, t, tm))
+            }
+            (alg, F64(v)) => {
+                self.nearest_by(ray, t_max, v, |s| &v[s], |ray, sr, t, tm| intersect_with(alg, ray, sr, t, tm))
+            }
+            (alg, F32(v)) => {
+                self.nearest_by(ray, t_max, v, |s| widen(&v[s]), |ray, sr, t, tm| intersect_with(alg, ray, sr, t, tm))
+            }
         }
     }
 
-    /// The nearest hit by `test` over the leaf-order triangles `verts`.
+    /// The nearest hit by `test` over the leaf-order triangles `verts` (slot `s` is
+    /// `get(s)`).
     #[inline(always)]
-    fn nearest_by(
+    fn nearest_by<V, T: std::borrow::Borrow<[Vec3; 3]>>(
         &self,
         ray: &Ray,
         t_max: f64,
-        verts: &[[Vec3; 3]],
+        verts: &[V],
+        get: impl Fn(usize) -> T,
         test: impl Fn(&Ray, &ShearedRay, &[Vec3; 3], f64) -> Option<(f64, [f64; 2])>,
     ) -> Option<Hit> {
         let sr = ShearedRay::new(ray);
@@ -342,7 +393,7 @@ impl Mesh {
             ray,
             t_max,
             |s, n| prefetch(&verts[s..s + n]),
-            |s, tm| test(ray, &sr, &verts[s], tm).map(|(t, uv)| Hit { t, uv, prim: order[s] }),
+            |s, tm| test(ray, &sr, get(s).borrow(), tm).map(|(t, uv)| Hit { t, uv, prim: order[s] }),
         )
         .map(|(_, h)| h)
     }
@@ -350,20 +401,30 @@ impl Mesh {
     /// Any hit (shadow feelers), stopping at the first triangle found.
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
-        let v = &self.data.leaf_vertices;
-        match self.algorithm {
-            TriangleAlgorithm::Watertight => self.any_by(ray, t_max, v, |_, sr, t, tm| watertight(sr, t, tm).is_some()),
-            alg => self.any_by(ray, t_max, v, |ray, sr, t, tm| occluded_with(alg, ray, sr, t, tm)),
+        use LeafVertices::{F32, F64};
+        match (self.algorithm, &self.data.leaf_vertices) {
+            (TriangleAlgorithm::Watertight, F64(v)) => {
+                self.any_by(ray, t_max, v, |s| &v[s], |_, sr, t, tm| watertight(sr, t, tm).is_some())
+            }
+            (TriangleAlgorithm::Watertight, F32(v)) => {
+                self.any_by(ray, t_max, v, |s| widen(&v[s]), |_, sr, t, tm| watertight(sr, t, tm).is_some())
+            }
+            (alg, F64(v)) => self.any_by(ray, t_max, v, |s| &v[s], |ray, sr, t, tm| occluded_with(alg, ray, sr, t, tm)),
+            (alg, F32(v)) => {
+                self.any_by(ray, t_max, v, |s| widen(&v[s]), |ray, sr, t, tm| occluded_with(alg, ray, sr, t, tm))
+            }
         }
     }
 
-    /// Whether `test` finds any of the leaf-order triangles `verts` hit.
+    /// Whether `test` finds any of the leaf-order triangles `verts` hit (slot `s` is
+    /// `get(s)`).
     #[inline(always)]
-    fn any_by(
+    fn any_by<V, T: std::borrow::Borrow<[Vec3; 3]>>(
         &self,
         ray: &Ray,
         t_max: f64,
-        verts: &[[Vec3; 3]],
+        verts: &[V],
+        get: impl Fn(usize) -> T,
         test: impl Fn(&Ray, &ShearedRay, &[Vec3; 3], f64) -> bool,
     ) -> bool {
         let sr = ShearedRay::new(ray);
@@ -371,7 +432,7 @@ impl Mesh {
             ray,
             t_max,
             |s, n| prefetch(&verts[s..s + n]),
-            |s, tm| test(ray, &sr, &verts[s], tm),
+            |s, tm| test(ray, &sr, get(s).borrow(), tm),
         )
     }
 
@@ -482,6 +543,45 @@ mod tests {
                 assert_eq!(mesh.occluded(&ray, t_max), brute.is_some(), "{alg:?}");
             }
         }
+    }
+
+    #[test]
+    fn f32_exact_positions_are_stored_compact_with_the_same_answers() {
+        // The soup's positions rounded to f32: the leaf vertices go to f32 storage, half
+        // the bytes, and every nearest and any hit is the one the f64 copy gives, bit for
+        // bit (widening an f32 is exact).
+        let mut rng = Rng(5);
+        let mut p = Vec::new();
+        let mut tris = Vec::new();
+        for i in 0..3000u32 {
+            let c = Vec3::new(rng.next(), rng.next(), rng.next()) * 10.0 - Vec3::splat(5.0);
+            let s = 0.05 + rng.next() * 0.5;
+            p.extend([c + rng.dir() * s, c + rng.dir() * s, c + rng.dir() * s]);
+            tris.push([3 * i, 3 * i + 1, 3 * i + 2]);
+        }
+        let p32: Vec<Vec3> = p.iter().map(|v| v.as_vec3().as_dvec3()).collect();
+        let exact = MeshData::new(p32.clone(), None, None, tris.clone()).unwrap();
+        assert!(matches!(exact.leaf_vertices, LeafVertices::F32(_)));
+        assert!(matches!(MeshData::new(p, None, None, tris).unwrap().leaf_vertices, LeafVertices::F64(_)));
+        let mut wide = exact.clone();
+        let order = wide.bvh.prim_order().to_vec();
+        wide.leaf_vertices =
+            LeafVertices::F64(order.iter().map(|&i| wide.indices[i as usize].map(|k| p32[k as usize])).collect());
+        assert_eq!(2 * exact.leaf_vertices.heap_bytes(), wide.leaf_vertices.heap_bytes());
+        let (exact, wide) = (Arc::new(exact), Arc::new(wide));
+        let mut hits = 0;
+        for alg in TriangleAlgorithm::ALL {
+            let (a, b) = (Mesh::new(exact.clone(), alg), Mesh::new(wide.clone(), alg));
+            for _ in 0..5000 {
+                let ray = Ray::new(rng.dir() * 8.0 * rng.next(), rng.dir());
+                let t_max = if rng.next() < 0.8 { INF } else { 6.0 * rng.next() };
+                let h = a.intersect(&ray, t_max);
+                assert_eq!(h, b.intersect(&ray, t_max), "{alg:?}");
+                assert_eq!(a.occluded(&ray, t_max), b.occluded(&ray, t_max), "{alg:?}");
+                hits += h.is_some() as usize;
+            }
+        }
+        assert!(hits > 2000, "{hits}");
     }
 
     #[test]
