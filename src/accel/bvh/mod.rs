@@ -154,10 +154,53 @@ impl SlabRay {
     /// strictly inside the slab its distances are −∞ and +∞ (no constraint), from outside
     /// both have one sign (a miss), and from a point on a face plane the face's distance is
     /// 0·∞ = NaN, which the comparisons below ignore (`x > t0` is false for NaN, as in SSE's
-    /// `maxps`), so the plane of a face counts as inside, like a closed interval. The
-    /// lane loops have no branch and vectorise.
+    /// `maxps`), so the plane of a face counts as inside, like a closed interval.
+    ///
+    /// On x86-64 it is written in SSE (baseline there), four children at a time: left to
+    /// the auto-vectoriser, the same loops compiled to clean `subps/mulps/maxps` in one
+    /// walk and to scattered single-lane loads and shuffles, about 2.5 times the
+    /// instructions, in the mesh walk. `enter_scalar` is the same test lane by lane
+    /// (elsewhere, and the reference of a test).
     #[inline(always)]
     fn enter(&self, n: &Node, t_max: f32) -> (u32, [f32; LANES]) {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: SSE is part of the x86-64 baseline, so every x86-64 target has these
+        // intrinsics; the loads read and the store writes four f32s inside the slices
+        // they are given (each four long).
+        unsafe {
+            use std::arch::x86_64::*;
+            let mut t = [0.0f32; LANES];
+            let mut mask = 0u32;
+            let (entry, exit) = (_mm_set1_ps(SLAB_F32_ENTRY_SCALE), _mm_set1_ps(SLAB_F32_EXIT_SCALE));
+            for g in (0..LANES).step_by(4) {
+                let mut t0 = _mm_setzero_ps();
+                let mut t1 = _mm_set1_ps(t_max);
+                for a in 0..3 {
+                    let (bn, bf) = (&n.bounds[self.near[a]][g..g + 4], &n.bounds[self.near[a] ^ 1][g..g + 4]);
+                    let (bn, bf) = (_mm_loadu_ps(bn.as_ptr()), _mm_loadu_ps(bf.as_ptr()));
+                    let inv = _mm_set1_ps(self.inv_dir[a]);
+                    let near = _mm_mul_ps(_mm_sub_ps(bn, _mm_set1_ps(self.o_near[a])), inv);
+                    let far = _mm_mul_ps(_mm_sub_ps(bf, _mm_set1_ps(self.o_far[a])), inv);
+                    // maxps(x, y) = x > y ? x : y and minps(x, y) = x < y ? x : y: the
+                    // scalar selects of `enter_scalar`, NaN (in x) keeping y.
+                    t0 = _mm_max_ps(near, t0);
+                    t1 = _mm_min_ps(far, t1);
+                }
+                t0 = _mm_mul_ps(t0, entry);
+                let hit = _mm_cmple_ps(t0, _mm_mul_ps(t1, exit));
+                mask |= (_mm_movemask_ps(hit) as u32) << g;
+                _mm_storeu_ps(t[g..g + 4].as_mut_ptr(), t0);
+            }
+            (mask, t)
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        self.enter_scalar(n, t_max)
+    }
+
+    /// `enter`, lane by lane.
+    #[inline(always)]
+    #[cfg_attr(target_arch = "x86_64", allow(dead_code))]
+    fn enter_scalar(&self, n: &Node, t_max: f32) -> (u32, [f32; LANES]) {
         let mut t0 = [0.0f32; LANES];
         let mut t1 = [t_max; LANES];
         for a in 0..3 {

@@ -343,3 +343,55 @@ fn f32_rounding_to_the_safe_side_matches_next_up_and_down() {
         assert!(d as f64 <= x && u as f64 >= x, "{x:e}");
     }
 }
+
+#[test]
+fn simd_slab_test_equals_the_lane_by_lane_one_bit_for_bit() {
+    // Random child boxes (some empty, some flat, some unbounded) against random rays,
+    // among them axis-parallel ones (1/d = ±∞, and 0·∞ = NaN on face planes), rays from
+    // face planes and every t_max from 0 to ∞: the same mask and entry distances.
+    let mut rng = Rng(31);
+    let mut checked = 0;
+    for k in 0..20_000 {
+        let mut n = Node::EMPTY;
+        for l in 0..LANES {
+            if rng.next() < 0.1 {
+                continue; // an unused lane
+            }
+            let c = Vec3::new(rng.next(), rng.next(), rng.next()) * 4.0 - Vec3::splat(2.0);
+            let mut h = Vec3::new(rng.next(), rng.next(), rng.next()) * 0.7;
+            if rng.next() < 0.1 {
+                h[k % 3] = 0.0; // flat
+            }
+            let mut b = Aabb::new(c - h, c + h);
+            if rng.next() < 0.03 {
+                b.max[(k + 1) % 3] = f64::INFINITY;
+            }
+            n.set_lane(l, &b, l as u32, 1);
+        }
+        let mut o = Vec3::new(rng.next(), rng.next(), rng.next()) * 6.0 - Vec3::splat(3.0);
+        // Aimed at a random point of the boxes' region, so many lanes are hit.
+        let aim = Vec3::new(rng.next(), rng.next(), rng.next()) * 4.0 - Vec3::splat(2.0);
+        let mut d = if k % 3 == 0 { rng.dir() } else { aim - o };
+        if k % 5 == 0 {
+            d[k % 3] = 0.0;
+        }
+        if k % 7 == 0 {
+            d[(k + 2) % 3] = -0.0;
+        }
+        if k % 11 == 0 {
+            o[k % 3] = n.bounds[2 * (k % 3)][k % LANES] as f64; // on a lower face plane
+        }
+        let t_max = match k % 4 {
+            0 => f32::INFINITY,
+            1 => 0.0,
+            _ => rng.next() as f32 * 8.0,
+        };
+        let r = SlabRay::new(&Ray::new(o, d));
+        let (m, t) = r.enter(&n, t_max);
+        let (ms, ts) = r.enter_scalar(&n, t_max);
+        assert_eq!(m, ms, "ray {k}");
+        assert_eq!(t.map(f32::to_bits), ts.map(f32::to_bits), "ray {k}");
+        checked += m.count_ones();
+    }
+    assert!(checked > 2_000, "{checked}");
+}
