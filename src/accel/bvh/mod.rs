@@ -65,25 +65,18 @@ struct Node {
     count: [u32; LANES],
 }
 
-/// `x` rounded down to an f32 (the largest f32 ≤ x).
+/// `x` rounded down to an f32 (the largest f32 ≤ x), by selects, without a branch: every
+/// walk rounds its ray's origin and `t_max`.
 #[inline(always)]
 fn f32_down(x: f64) -> f32 {
     let f = x as f32;
-    if f as f64 > x {
-        // The next f32 below f (f > x, so f is not −∞ or NaN): one step of the bit pattern
-        // away from zero for f < 0, towards it for f > 0 (+∞ steps to f32::MAX), and the
-        // smallest negative subnormal from ±0.
-        let b = f.to_bits();
-        f32::from_bits(if f > 0.0 {
-            b - 1
-        } else if f < 0.0 {
-            b + 1
-        } else {
-            0x8000_0001
-        })
-    } else {
-        f
-    }
+    let b = f.to_bits();
+    // The next f32 below f, wanted when f > x (so f is not −∞ or NaN): one step of the bit
+    // pattern away from zero for f < 0 (sign bit set: b + 1), towards it for f > 0
+    // (b − 1; +∞ steps to f32::MAX), and the smallest negative subnormal from ±0.
+    let stepped = b.wrapping_add((b >> 31) << 1).wrapping_sub(1);
+    let below = if b << 1 == 0 { 0x8000_0001 } else { stepped };
+    f32::from_bits(if f as f64 > x { below } else { b })
 }
 
 /// `x` rounded up to an f32 (the smallest f32 ≥ x).

@@ -385,7 +385,8 @@ impl Mesh {
         get: impl Fn(usize) -> T,
         test: impl Fn(&Ray, &ShearedRay, &[Vec3; 3], f64) -> Option<(f64, [f64; 2])>,
     ) -> Option<Hit> {
-        let sr = ShearedRay::new(ray);
+        // The shear is set up at the first leaf: a ray that misses every box never pays it.
+        let mut sr = None;
         let bvh = &self.data.bvh;
         let order = bvh.prim_order();
         // Degenerate triangles are not in the BVH.
@@ -393,7 +394,10 @@ impl Mesh {
             ray,
             t_max,
             |s, n| prefetch(&verts[s..s + n]),
-            |s, tm| test(ray, &sr, get(s).borrow(), tm).map(|(t, uv)| Hit { t, uv, prim: order[s] }),
+            |s, tm| {
+                let sr = sr.get_or_insert_with(|| ShearedRay::new(ray));
+                test(ray, sr, get(s).borrow(), tm).map(|(t, uv)| Hit { t, uv, prim: order[s] })
+            },
         )
         .map(|(_, h)| h)
     }
@@ -427,12 +431,12 @@ impl Mesh {
         get: impl Fn(usize) -> T,
         test: impl Fn(&Ray, &ShearedRay, &[Vec3; 3], f64) -> bool,
     ) -> bool {
-        let sr = ShearedRay::new(ray);
+        let mut sr = None;
         self.data.bvh.traverse_any_slots_fetching(
             ray,
             t_max,
             |s, n| prefetch(&verts[s..s + n]),
-            |s, tm| test(ray, &sr, get(s).borrow(), tm),
+            |s, tm| test(ray, sr.get_or_insert_with(|| ShearedRay::new(ray)), get(s).borrow(), tm),
         )
     }
 
