@@ -517,17 +517,25 @@ mod tests {
 
     const INF: f64 = f64::INFINITY;
 
-    #[test]
-    fn bvh_matches_brute_force_on_a_triangle_soup() {
-        let mut rng = Rng(99);
+    /// `n` separate random triangles in [−5, 5]³ (each with its own three vertices), of
+    /// size up to about 0.55, and 3.05 for every `big_every`-th one (0: none).
+    fn triangle_soup(rng: &mut Rng, n: u32, big_every: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
         let mut p = Vec::new();
         let mut tris = Vec::new();
-        for i in 0..2000u32 {
+        for i in 0..n {
             let c = Vec3::new(rng.next(), rng.next(), rng.next()) * 10.0 - Vec3::splat(5.0);
-            let s = 0.05 + rng.next() * (if i % 50 == 0 { 3.0 } else { 0.5 });
+            let big = big_every > 0 && i % big_every == 0;
+            let s = 0.05 + rng.next() * (if big { 3.0 } else { 0.5 });
             p.extend([c + rng.dir() * s, c + rng.dir() * s, c + rng.dir() * s]);
             tris.push([3 * i, 3 * i + 1, 3 * i + 2]);
         }
+        (p, tris)
+    }
+
+    #[test]
+    fn bvh_matches_brute_force_on_a_triangle_soup() {
+        let mut rng = Rng(99);
+        let (p, tris) = triangle_soup(&mut rng, 2000, 50);
         let data = Arc::new(MeshData::new(p, None, None, tris).unwrap());
         for alg in TriangleAlgorithm::ALL {
             let mesh = Mesh::new(data.clone(), alg);
@@ -555,14 +563,7 @@ mod tests {
         // the bytes, and every nearest and any hit is the one the f64 copy gives, bit for
         // bit (widening an f32 is exact).
         let mut rng = Rng(5);
-        let mut p = Vec::new();
-        let mut tris = Vec::new();
-        for i in 0..3000u32 {
-            let c = Vec3::new(rng.next(), rng.next(), rng.next()) * 10.0 - Vec3::splat(5.0);
-            let s = 0.05 + rng.next() * 0.5;
-            p.extend([c + rng.dir() * s, c + rng.dir() * s, c + rng.dir() * s]);
-            tris.push([3 * i, 3 * i + 1, 3 * i + 2]);
-        }
+        let (p, tris) = triangle_soup(&mut rng, 3000, 0);
         let p32: Vec<Vec3> = p.iter().map(|v| v.as_vec3().as_dvec3()).collect();
         let exact = MeshData::new(p32.clone(), None, None, tris.clone()).unwrap();
         assert!(matches!(exact.leaf_vertices, LeafVertices::F32(_)));
