@@ -152,7 +152,8 @@ impl SlabRay {
     /// On x86-64 it is written in SSE (baseline there), four children at a time: left to
     /// the auto-vectoriser, the same loops compiled to clean `subps/mulps/maxps` in the
     /// scene's walk but to scattered single-lane loads and shuffles in the mesh walk
-    /// (callgrind over `benches/bvh_rays.rs`: 14.0 G instructions before, 12.1 G after).
+    /// (callgrind over `benches/bvh_rays.rs --nphi 300`: 14.0 G instructions before, 12.1 G
+    /// after).
     /// `enter_scalar` is the same test lane by lane (elsewhere, and the reference of a
     /// test).
     #[cfg(target_arch = "x86_64")]
