@@ -321,9 +321,30 @@ fn table_n(p: &[(f64, f64)], lambda_nm: f64) -> f64 {
     if lambda_nm >= last.0 {
         return last.1;
     }
-    let i = p.partition_point(|q| q.0 <= lambda_nm);
+    let i = table_interval(p, lambda_nm);
     let ((l0, n0), (l1, n1)) = (p[i - 1], p[i]);
     n0 + (n1 - n0) * (lambda_nm - l0) / (l1 - l0)
+}
+
+/// The `i` with `p[i − 1].0 ≤ λ < p[i].0`, for `first < λ < last` (so `p` has at least two
+/// knots): `partition_point`'s answer. Tables are mostly on an even grid (every 5 or 10 nm),
+/// so the knot the grid predicts, or a neighbour, is tried first, with no branch that
+/// depends on the search; the binary search is the fallback for uneven tables.
+#[inline]
+fn table_interval(p: &[(f64, f64)], lambda_nm: f64) -> usize {
+    let n = p.len();
+    let (first, last) = (p[0].0, p[n - 1].0);
+    let g = (((lambda_nm - first) / (last - first) * (n - 1) as f64) as usize + 1).clamp(1, n - 1);
+    let inside = |i: usize| p[i - 1].0 <= lambda_nm && lambda_nm < p[i].0;
+    if inside(g) {
+        g
+    } else if g + 1 < n && inside(g + 1) {
+        g + 1
+    } else if g >= 2 && inside(g - 1) {
+        g - 1
+    } else {
+        p.partition_point(|q| q.0 <= lambda_nm)
+    }
 }
 
 #[cfg(test)]
@@ -333,6 +354,58 @@ mod tests {
 
     fn close_rel(x: f64, want: f64) -> bool {
         (x - want).abs() <= CLOSED_FORM_REL * want.abs().max(1.0)
+    }
+
+    #[test]
+    fn table_interval_is_the_binary_search_answer() {
+        // Even grids (the fast path), uneven ones, repeated knots and a two-knot table:
+        // the interval found is partition_point's, so the index is bit for bit the same.
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut tables: Vec<Vec<(f64, f64)>> = vec![
+            (0..48).map(|i| (360.0 + 10.0 * i as f64, 1.5 - 1e-4 * i as f64)).collect(),
+            (0..95).map(|i| (380.0 + 5.0 * i as f64, 1.33 + 1e-5 * i as f64)).collect(),
+            vec![(400.0, 1.5), (700.0, 1.4)],
+            vec![(400.0, 1.5), (401.0, 1.45), (401.0, 1.44), (700.0, 1.4)],
+        ];
+        for _ in 0..20 {
+            let mut l = 300.0 + 100.0 * next();
+            let mut t = Vec::new();
+            for k in 0..(2 + (next() * 60.0) as usize) {
+                l += if next() < 0.1 { 0.0 } else { 50.0 * next() * next() };
+                t.push((l, 1.3 + 0.01 * k as f64));
+            }
+            if t.last().unwrap().0 > t[0].0 {
+                tables.push(t);
+            }
+        }
+        let mut fast = 0;
+        for t in &tables {
+            let (a, b) = (t[0].0, t[t.len() - 1].0);
+            for k in 0..20_000 {
+                let mut lambda = a + (b - a) * next();
+                if k % 10 == 0 {
+                    lambda = t[1 + k % (t.len() - 1)].0; // on a knot
+                }
+                if lambda <= a || lambda >= b {
+                    continue;
+                }
+                let want = t.partition_point(|q| q.0 <= lambda);
+                assert_eq!(table_interval(t, lambda), want, "{lambda} in {t:?}");
+                let n = t.len();
+                let g = (((lambda - a) / (b - a) * (n - 1) as f64) as usize + 1).clamp(1, n - 1);
+                fast += (want.abs_diff(g) <= 1) as usize;
+            }
+        }
+        assert!(fast > 100_000, "{fast}");
+        // And the index between knots is the straight line through them.
+        let t = &tables[0];
+        assert_eq!(table_n(t, 365.0), t[0].1 + (t[1].1 - t[0].1) * 0.5);
     }
 
     #[test]
