@@ -34,17 +34,11 @@ const NRAYS: usize = 1 << 20;
 /// Rays handed to a worker at a time (one 8×8 tile of primary rays).
 const CHUNK: usize = 64;
 
+mod common;
 /// splitmix64 → [0, 1), the peer program's generator.
-struct Rng(u64);
+use common::Rng;
+
 impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
-        (z >> 11) as f64 * (1.0 / 9_007_199_254_740_992.0)
-    }
     fn dir(&mut self) -> [f32; 3] {
         let z = 2.0 * self.next() - 1.0;
         let p = 2.0 * std::f64::consts::PI * self.next();

@@ -33,19 +33,10 @@ const RAYS: usize = 4096;
 /// The one seed every ray set is drawn from.
 const SEED: u64 = 0x5EED_2024;
 
-/// SplitMix64 (Steele, Lea & Flood 2014): small, fast, and the same numbers everywhere.
-struct Rng(u64);
+mod common;
+use common::Rng;
 
 impl Rng {
-    /// Next value in [0, 1).
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-
     /// A uniformly distributed unit vector.
     fn dir(&mut self) -> Vec3 {
         let z = 2.0 * self.next() - 1.0;

@@ -17,18 +17,32 @@ impl Rng {
     /// Next 64 random bits.
     #[inline]
     pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        splitmix64(&mut self.0)
     }
 
     /// Uniform in [0, 1) with 53 random bits.
     #[inline]
     pub fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        splitmix_f64(&mut self.0)
     }
+}
+
+/// One step of SplitMix64 on the state `s`: the next 64 random bits. `Rng` is this on a
+/// per-pixel state; tests and benchmarks that want a plain seeded stream call it (and
+/// `splitmix_f64`) on their own.
+#[inline]
+pub fn splitmix64(s: &mut u64) -> u64 {
+    *s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *s;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The next SplitMix64 value on `s` as a uniform number in [0, 1) (its top 53 bits).
+#[inline]
+pub fn splitmix_f64(s: &mut u64) -> f64 {
+    (splitmix64(s) >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
 /// The stratification grid for `spp` samples: `(cols, rows)` with cols·rows = spp and

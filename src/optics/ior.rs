@@ -360,13 +360,8 @@ mod tests {
     fn table_interval_is_the_binary_search_answer() {
         // Even grids (the fast path), uneven ones, repeated knots and a two-knot table:
         // the interval found is partition_point's, so the index is bit for bit the same.
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut seed = 17u64;
+        let mut next = move || crate::sampling::splitmix_f64(&mut seed);
         let mut tables: Vec<Vec<(f64, f64)>> = vec![
             (0..48).map(|i| (360.0 + 10.0 * i as f64, 1.5 - 1e-4 * i as f64)).collect(),
             (0..95).map(|i| (380.0 + 5.0 * i as f64, 1.33 + 1e-5 * i as f64)).collect(),
