@@ -103,11 +103,12 @@ pub fn to_linear_srgb<const L: usize>(wl: &SampledWavelengths<L>, l: &crate::spe
         Mode::Rgb => [fp::sanitize(l[0]), fp::sanitize(l[1]), fp::sanitize(l[2])],
         Mode::Spectral => {
             let n = wl.carrying() as f64;
+            // A fixed-size table: with the knot clamped, neither row needs a bounds check.
             let rows = cie::cmf_rows();
             let mut xyz = [0.0; 3];
             for i in 0..L {
                 if wl.pdf[i] > 0.0 {
-                    let k = (wl.knot[i] as usize).min(rows.len() - 2);
+                    let k = (wl.knot[i] as usize).min(cie::CMF_ROWS - 2);
                     let (a, b) = (rows[k], rows[k + 1]);
                     let f = wl.frac[i];
                     let c = [a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f, a[2] + (b[2] - a[2]) * f];

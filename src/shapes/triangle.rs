@@ -102,8 +102,10 @@ impl ShearedRay {
     /// Vertex in the sheared frame: (x, y) and the unscaled z (scaled by `s[2]` later).
     #[inline]
     fn shear(&self, v: Vec3) -> (f64, f64, f64) {
-        let a = v - self.origin;
-        let [kx, ky, kz] = self.k;
+        // Picked from an array (`min(2)` spares the bounds check: every k is below 3):
+        // `DVec3`'s index is a match, which compiles to a chain of branches per pick.
+        let a = (v - self.origin).to_array();
+        let [kx, ky, kz] = self.k.map(|k| k.min(2));
         (a[kx] - self.s[0] * a[kz], a[ky] - self.s[1] * a[kz], a[kz])
     }
 }

@@ -67,7 +67,7 @@ pub(crate) fn parse_rows(csv: &str) -> Vec<Vec<f64>> {
 }
 
 struct Cmf {
-    xyz: Vec<[f64; 3]>,
+    xyz: Box<[[f64; 3]; CMF_ROWS]>,
     y_sum: f64,
 }
 
@@ -76,7 +76,10 @@ fn cmf_table() -> &'static Cmf {
     T.get_or_init(|| {
         let rows = parse_rows(CMF_CSV);
         assert_eq!(rows.len(), CMF_ROWS);
-        let xyz: Vec<[f64; 3]> = rows.iter().map(|r| [r[1], r[2], r[3]]).collect();
+        let mut xyz = Box::new([[0.0; 3]; CMF_ROWS]);
+        for (x, r) in xyz.iter_mut().zip(&rows) {
+            *x = [r[1], r[2], r[3]];
+        }
         let y_sum = xyz.iter().map(|v| v[1]).sum();
         Cmf { xyz, y_sum }
     })
@@ -98,7 +101,7 @@ pub fn cmf_row(i: usize) -> [f64; 3] {
 
 /// All rows of the 1 nm table (row i at λ = 360 + i nm), for loops over many lanes.
 #[inline]
-pub fn cmf_rows() -> &'static [[f64; 3]] {
+pub fn cmf_rows() -> &'static [[f64; 3]; CMF_ROWS] {
     &cmf_table().xyz
 }
 

@@ -479,6 +479,26 @@ impl Bvh {
                         current = lane(mask.trailing_zeros() as usize);
                         continue;
                     }
+                    let rest = mask & (mask - 1);
+                    if rest & (rest - 1) == 0 {
+                        // Two children, the most common case after one: the nearer first,
+                        // the lower lane on a tie, as the sort below orders them.
+                        let (a, b) = (mask.trailing_zeros() as usize, rest.trailing_zeros() as usize);
+                        let (near, far) = if t[b] < t[a] { (b, a) } else { (a, b) };
+                        current = lane(near);
+                        if current.count > 0 {
+                            fetch(current.child as usize, current.count as usize);
+                        }
+                        let p = lane(far);
+                        if p.count == 0 {
+                            prefetch(std::slice::from_ref(&self.nodes[p.child as usize]));
+                        } else {
+                            fetch(p.child as usize, p.count as usize);
+                        }
+                        stack[top].write(p);
+                        top += 1;
+                        continue;
+                    }
 
                     // Sort the hit lanes by entry distance: distances are ≥ +0, so their
                     // bits order like the floats, and the lane in the low bits breaks ties.
