@@ -226,6 +226,9 @@ impl Scene {
     fn intersect_object(&self, i: usize, ray: &Ray, t_max: f64) -> Option<Hit> {
         let o = &self.objects[i];
         match &o.transform {
+            // Spheres, the commonest leaf, are tested here, without a call into the
+            // dispatch over every shape.
+            None if let Shape::Sphere(s) = &o.shape => s.intersect(ray, t_max),
             None => o.shape.intersect(ray, t_max),
             Some(m) => o.shape.intersect(&m.ray_to_object(ray), t_max),
         }
@@ -261,6 +264,7 @@ impl Scene {
     pub fn object_occludes(&self, i: usize, ray: &Ray, t_max: f64) -> bool {
         let o = &self.objects[i];
         match &o.transform {
+            None if let Shape::Sphere(s) = &o.shape => s.intersect(ray, t_max).is_some(),
             None => o.shape.occluded(ray, t_max),
             Some(m) => o.shape.occluded(&m.ray_to_object(ray), t_max),
         }

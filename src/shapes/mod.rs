@@ -144,6 +144,9 @@ impl Shape {
             Shape::Triangle(s) => s.occluded(ray, t_max),
             Shape::Mesh(s) => s.occluded(ray, t_max),
             Shape::MeshTriangle(s) => s.occluded(ray, t_max),
+            // The commonest shape gets its own arm: the fallback's call into `intersect`
+            // is a second dispatch, with the prologue of the whole match.
+            Shape::Sphere(s) => s.intersect(ray, t_max).is_some(),
             _ => self.intersect(ray, t_max).is_some(),
         }
     }
