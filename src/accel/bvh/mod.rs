@@ -440,6 +440,19 @@ impl Bvh {
         self.walk(ray, &mut t_max, fetch, |start, prims, t| (start..start + prims.len()).any(|s| test(s, *t)))
     }
 
+    /// Stack the pending child `p` of a walk, and ask the cache for what visiting it will
+    /// read: the node, or (through `fetch`) the leaf's data.
+    #[inline(always)]
+    fn push(&self, stack: &mut [MaybeUninit<Pending>], top: &mut usize, p: Pending, fetch: &impl Fn(usize, usize)) {
+        if p.count == 0 {
+            prefetch(std::slice::from_ref(&self.nodes[p.child as usize]));
+        } else {
+            fetch(p.child as usize, p.count as usize);
+        }
+        stack[*top].write(p);
+        *top += 1;
+    }
+
     /// The one walk of both queries: depth first from the root, testing a node's eight
     /// child boxes together so a missed child is never fetched. It descends into the
     /// nearest child the ray enters and stacks the others, farthest first, with their entry
@@ -489,14 +502,7 @@ impl Bvh {
                         if current.count > 0 {
                             fetch(current.child as usize, current.count as usize);
                         }
-                        let p = lane(far);
-                        if p.count == 0 {
-                            prefetch(std::slice::from_ref(&self.nodes[p.child as usize]));
-                        } else {
-                            fetch(p.child as usize, p.count as usize);
-                        }
-                        stack[top].write(p);
-                        top += 1;
+                        self.push(&mut stack, &mut top, lane(far), &fetch);
                         continue;
                     }
 
@@ -524,14 +530,7 @@ impl Bvh {
                         fetch(current.child as usize, current.count as usize);
                     }
                     for &k in keys[1..n].iter().rev() {
-                        let p = lane((k & LANE_MASK) as usize);
-                        if p.count == 0 {
-                            prefetch(std::slice::from_ref(&self.nodes[p.child as usize]));
-                        } else {
-                            fetch(p.child as usize, p.count as usize);
-                        }
-                        stack[top].write(p);
-                        top += 1;
+                        self.push(&mut stack, &mut top, lane((k & LANE_MASK) as usize), &fetch);
                     }
                     continue;
                 }
