@@ -140,14 +140,21 @@ impl Shape {
     /// Whether anything is hit in `(T_HIT_MIN, t_max)`.
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
+        // Every shape has its own arm: a fallback through `Shape::intersect` would dispatch
+        // a second time, with the prologue of that whole match.
         match self {
+            Shape::Sphere(s) => s.intersect(ray, t_max).is_some(),
+            Shape::Plane(s) => s.intersect(ray, t_max).is_some(),
             Shape::Triangle(s) => s.occluded(ray, t_max),
+            Shape::Box(s) => s.intersect(ray, t_max).is_some(),
+            Shape::Polygon(s) => s.intersect(ray, t_max).is_some(),
             Shape::Mesh(s) => s.occluded(ray, t_max),
             Shape::MeshTriangle(s) => s.occluded(ray, t_max),
-            // The commonest shape gets its own arm: the fallback's call into `intersect`
-            // is a second dispatch, with the prologue of the whole match.
-            Shape::Sphere(s) => s.intersect(ray, t_max).is_some(),
-            _ => self.intersect(ray, t_max).is_some(),
+            Shape::Torus(s) => s.occluded(ray, t_max),
+            Shape::Implicit(s) => s.occluded(ray, t_max),
+            Shape::Quadric(s) => s.occluded(ray, t_max),
+            Shape::Superquadric(s) => s.occluded(ray, t_max),
+            Shape::Ratioquadric(s) => s.occluded(ray, t_max),
         }
     }
 
