@@ -85,6 +85,21 @@ fn f32_up(x: f64) -> f32 {
     -f32_down(-x)
 }
 
+/// `(f32_down(x), f32_up(x))` from one conversion: the rounded f is the answer on the side
+/// it did not overshoot, and its neighbour in the bit pattern on the other (as in
+/// `f32_down`: away from zero for f < 0, towards it for f > 0, the smallest subnormal of
+/// the wanted sign from ±0).
+#[inline(always)]
+fn f32_bracket(x: f64) -> (f32, f32) {
+    let f = x as f32;
+    let b = f.to_bits();
+    let (zero, neg) = (b << 1 == 0, (b >> 31) << 1);
+    let below = if zero { 0x8000_0001 } else { b.wrapping_add(neg).wrapping_sub(1) };
+    let above = if zero { 0x0000_0001 } else { b.wrapping_sub(neg).wrapping_add(1) };
+    let fd = f as f64;
+    (f32::from_bits(if fd > x { below } else { b }), f32::from_bits(if fd < x { above } else { b }))
+}
+
 impl Node {
     const EMPTY: Node = {
         let (lo, hi) = ([f32::INFINITY; LANES], [f32::NEG_INFINITY; LANES]);
@@ -133,7 +148,7 @@ impl SlabRay {
         for a in 0..3 {
             // The sign bit decides, so d = −0 (1/d = −∞) enters by the upper bound too.
             let neg = inv[a].is_sign_negative();
-            let (lo, hi) = (f32_down(o[a]), f32_up(o[a]));
+            let (lo, hi) = f32_bracket(o[a]);
             (r.o_near[a], r.o_far[a]) = if neg { (lo, hi) } else { (hi, lo) };
             r.inv_dir[a] = inv[a] as f32;
             r.near[a] = 2 * a + neg as usize;

@@ -338,6 +338,8 @@ fn f32_rounding_to_the_safe_side_matches_next_up_and_down() {
     }
     for x in xs {
         let (d, u) = (f32_down(x), f32_up(x));
+        let (bd, bu) = f32_bracket(x);
+        assert_eq!((bd.to_bits(), bu.to_bits()), (d.to_bits(), u.to_bits()), "bracket {x:e}");
         assert_eq!(d.to_bits(), reference_down(x).to_bits(), "down {x:e}");
         assert_eq!(u.to_bits(), reference_up(x).to_bits(), "up {x:e}");
         assert!(d as f64 <= x && u as f64 >= x, "{x:e}");
