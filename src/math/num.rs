@@ -49,8 +49,10 @@ impl Num for f64 {
 /// usual superquadrics, several times cheaper than `powf`, which takes the rest.
 #[inline]
 pub fn pow(t: f64, p: f64) -> f64 {
-    if p.fract() == 0.0 && (0.0..=16.0).contains(&p) {
-        t.powi(p as i32)
+    // p whole in [0, 16], without `fract` (a libm call on baseline x86-64): the cast
+    // truncates, NaN to 0.
+    if (0.0..=16.0).contains(&p) && (p as u32) as f64 == p {
+        powi_small(t, p as u32)
     } else if p == 0.5 {
         t.sqrt()
     } else if p == 0.25 {
@@ -59,6 +61,23 @@ pub fn pow(t: f64, p: f64) -> f64 {
         t.sqrt().sqrt().sqrt()
     } else {
         t.powf(p)
+    }
+}
+
+/// t^n by repeated squaring, inline: the products of `f64::powi` (compiler-builtins'
+/// `__powidf2`, which a run-time exponent calls) in the same order, so the same bits.
+#[inline]
+fn powi_small(t: f64, n: u32) -> f64 {
+    let (mut a, mut n, mut r) = (t, n, 1.0);
+    loop {
+        if n & 1 != 0 {
+            r *= a;
+        }
+        n >>= 1;
+        if n == 0 {
+            return r;
+        }
+        a *= a;
     }
 }
 
@@ -220,6 +239,24 @@ mod tests {
             }
         }
         assert_eq!(pow(0.0, 0.0), 1.0);
+    }
+
+    #[test]
+    fn inline_whole_powers_are_powi_bit_for_bit() {
+        // powi with a run-time exponent, as `pow` called it before.
+        let n_at = std::hint::black_box([0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16]);
+        let mut t = 1e-3f64;
+        while t < 1e3 {
+            for &n in &n_at {
+                let want = t.powi(n);
+                assert_eq!(powi_small(t, n as u32).to_bits(), want.to_bits(), "{t}^{n}");
+                assert_eq!(pow(t, n as f64).to_bits(), want.to_bits(), "{t}^{n}");
+            }
+            t *= 1.0137;
+        }
+        for t in [0.0, f64::INFINITY, f64::MIN_POSITIVE, 1.0] {
+            assert_eq!(powi_small(t, 5).to_bits(), t.powi(std::hint::black_box(5)).to_bits());
+        }
     }
 
     #[test]
