@@ -30,6 +30,7 @@
 //! emission = 0.0              # self-emitted radiance (a light spectrum), e.g. a lit slit
 //! ```
 
+use crate::math::fp::floor_i64;
 use crate::math::Vec3;
 use crate::optics::fresnel::FresnelMode;
 use crate::optics::ior::Ior;
@@ -65,8 +66,8 @@ impl Texture {
         match self {
             Texture::Solid(s) => s,
             Texture::Checker { a, b, scale } => {
-                let i = (uv[0] / scale).floor() as i64 + (uv[1] / scale).floor() as i64;
-                if i.rem_euclid(2) == 0 {
+                let i = floor_i64(uv[0] / scale).wrapping_add(floor_i64(uv[1] / scale));
+                if i & 1 == 0 {
                     a
                 } else {
                     b
@@ -208,8 +209,9 @@ pub fn phong_factors(n: Vec3, l: Vec3, v: Vec3, shininess: f64) -> (f64, f64) {
 /// usual case, and several times cheaper than `powf`), else `powf`.
 #[inline]
 pub fn specular_power(x: f64, shininess: f64) -> f64 {
-    if shininess.fract() == 0.0 && (0.0..=4096.0).contains(&shininess) {
-        x.powi(shininess as i32)
+    // Whole in [0, 4096] without `fract` (a libm call); `powi_whole` is `powi`'s products.
+    if (0.0..=4096.0).contains(&shininess) && (shininess as u32) as f64 == shininess {
+        crate::math::fp::powi_whole(x, shininess as u32)
     } else {
         x.powf(shininess)
     }

@@ -365,6 +365,33 @@ fn split(a: f64) -> (f64, f64) {
     (hi, a - hi)
 }
 
+/// t^n by repeated squaring, inline: the products of `f64::powi` (compiler-builtins'
+/// `__powidf2`, which a run-time exponent calls, behind a call) in the same order, so the
+/// same bits (test in `math::num`).
+#[inline]
+pub fn powi_whole(t: f64, n: u32) -> f64 {
+    let (mut a, mut n, mut r) = (t, n, 1.0);
+    loop {
+        if n & 1 != 0 {
+            r *= a;
+        }
+        n >>= 1;
+        if n == 0 {
+            return r;
+        }
+        a *= a;
+    }
+}
+
+/// `x.floor() as i64`, inline (`floor` is a libm call on baseline x86-64): the truncation,
+/// one less when it rounded up. The same for every f64: NaN gives 0, and beyond the i64
+/// range both saturate.
+#[inline]
+pub fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    t.saturating_sub(((t as f64) > x) as i64)
+}
+
 /// Replace NaN by zero and clamp to `[0, MAX_SAMPLE_RADIANCE]`: the last guard before a
 /// sample is splatted to the film.
 #[inline]
@@ -413,6 +440,34 @@ pub const IMPLICIT_REFINE_REL: f64 = 1e-6;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn inline_floor_is_floor_for_every_kind_of_f64() {
+        let mut xs = vec![0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 1.5, -1.5, 2.0 - 1e-16, -1e-300, 1e-300];
+        xs.extend([f64::NAN, f64::INFINITY, f64::NEG_INFINITY, f64::MAX, f64::MIN, 9.3e18, -9.3e18]);
+        xs.extend([-9_223_372_036_854_775_808.0, 4_503_599_627_370_495.5, -4_503_599_627_370_495.5]);
+        let mut x = 1e-6f64;
+        while x < 1e20 {
+            xs.extend([x, -x, x.next_up(), -x.next_up()]);
+            x *= 1.37;
+        }
+        for k in -2000..2000 {
+            xs.extend([k as f64, (k as f64).next_down(), (k as f64).next_up(), k as f64 * 0.37]);
+        }
+        for x in xs {
+            assert_eq!(floor_i64(x), x.floor() as i64, "{x:e}");
+        }
+    }
+
+    #[test]
+    fn inline_whole_powers_match_powi_to_4096() {
+        for n in [0u32, 1, 2, 3, 7, 20, 60, 120, 500, 1000, 4095, 4096] {
+            for t in [0.0f64, 0.3, 0.999, 0.9999999, 1.0, 1.5] {
+                let want = t.powi(std::hint::black_box(n as i32));
+                assert_eq!(powi_whole(t, n).to_bits(), want.to_bits(), "{t}^{n}");
+            }
+        }
+    }
 
     #[test]
     fn offset_goes_to_the_side_of_the_direction() {

@@ -52,7 +52,7 @@ pub fn pow(t: f64, p: f64) -> f64 {
     // p whole in [0, 16], without `fract` (a libm call on baseline x86-64): the cast
     // truncates, NaN to 0.
     if (0.0..=16.0).contains(&p) && (p as u32) as f64 == p {
-        powi_small(t, p as u32)
+        crate::math::fp::powi_whole(t, p as u32)
     } else if p == 0.5 {
         t.sqrt()
     } else if p == 0.25 {
@@ -61,23 +61,6 @@ pub fn pow(t: f64, p: f64) -> f64 {
         t.sqrt().sqrt().sqrt()
     } else {
         t.powf(p)
-    }
-}
-
-/// t^n by repeated squaring, inline: the products of `f64::powi` (compiler-builtins'
-/// `__powidf2`, which a run-time exponent calls) in the same order, so the same bits.
-#[inline]
-fn powi_small(t: f64, n: u32) -> f64 {
-    let (mut a, mut n, mut r) = (t, n, 1.0);
-    loop {
-        if n & 1 != 0 {
-            r *= a;
-        }
-        n >>= 1;
-        if n == 0 {
-            return r;
-        }
-        a *= a;
     }
 }
 
@@ -249,13 +232,13 @@ mod tests {
         while t < 1e3 {
             for &n in &n_at {
                 let want = t.powi(n);
-                assert_eq!(powi_small(t, n as u32).to_bits(), want.to_bits(), "{t}^{n}");
+                assert_eq!(crate::math::fp::powi_whole(t, n as u32).to_bits(), want.to_bits(), "{t}^{n}");
                 assert_eq!(pow(t, n as f64).to_bits(), want.to_bits(), "{t}^{n}");
             }
             t *= 1.0137;
         }
         for t in [0.0, f64::INFINITY, f64::MIN_POSITIVE, 1.0] {
-            assert_eq!(powi_small(t, 5).to_bits(), t.powi(std::hint::black_box(5)).to_bits());
+            assert_eq!(crate::math::fp::powi_whole(t, 5).to_bits(), t.powi(std::hint::black_box(5)).to_bits());
         }
     }
 
