@@ -132,19 +132,74 @@ impl Node {
 struct SlabRay {
     /// Origin coordinate for the entry distances: rounded up when the ray enters by the
     /// lower bound (d ≥ 0), so `lower − o` is not overestimated; down otherwise.
-    o_near: [f32; 3],
+    o_near: [f32; 4],
     /// Origin coordinate for the exit distances, rounded the other way.
-    o_far: [f32; 3],
-    inv_dir: [f32; 3],
+    o_far: [f32; 4],
+    /// 1/d per axis. The fourth lane of these three is padding (the SSE2 constructor's
+    /// width), read by nothing.
+    inv_dir: [f32; 4],
     /// Row of `Node::bounds` the ray enters by on each axis (`2a` or `2a + 1`).
     near: [usize; 3],
 }
 
 impl SlabRay {
+    /// The walk's ray. On x86-64 the three axes are done at once in SSE2 (baseline there):
+    /// the same conversions, comparisons and bit steps as `new_scalar`, so the same bits
+    /// (test: `simd_slab_ray_equals_the_scalar_one_bit_for_bit`), in about a third of the
+    /// instructions, which a small scene's walks (two or three node visits) feel.
+    #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     fn new(ray: &Ray) -> Self {
+        // SAFETY: SSE2 is part of the x86-64 baseline; the stores write four f32s into
+        // arrays four long.
+        unsafe {
+            use std::arch::x86_64::*;
+            let (o, d) = (ray.origin, ray.dir);
+            let (o_xy, o_z) = (_mm_set_pd(o.y, o.x), _mm_set_sd(o.z));
+            let one = _mm_set1_pd(1.0);
+            let (inv_xy, inv_z) = (_mm_div_pd(one, _mm_set_pd(d.y, d.x)), _mm_div_sd(one, _mm_set_sd(d.z)));
+            // f = o rounded to nearest f32 (lanes x, y, z, 0), and back in f64.
+            let f = _mm_movelh_ps(_mm_cvtpd_ps(o_xy), _mm_cvtpd_ps(o_z));
+            let (f_xy, f_z) = (_mm_cvtps_pd(f), _mm_cvtps_pd(_mm_movehl_ps(f, f)));
+            // Per lane, f > o and f < o, the f64 masks narrowed to the f32 lanes.
+            let narrow = |xy: __m128d, z: __m128d| _mm_shuffle_ps::<0b10_00_10_00>(_mm_castpd_ps(xy), _mm_castpd_ps(z));
+            let over = _mm_castps_si128(narrow(_mm_cmpgt_pd(f_xy, o_xy), _mm_cmpgt_sd(f_z, o_z)));
+            let under = _mm_castps_si128(narrow(_mm_cmplt_pd(f_xy, o_xy), _mm_cmplt_sd(f_z, o_z)));
+            // `f32_bracket`'s neighbours of f in the bit pattern.
+            let b = _mm_castps_si128(f);
+            let zero = _mm_cmpeq_epi32(_mm_slli_epi32::<1>(b), _mm_setzero_si128());
+            let neg = _mm_slli_epi32::<1>(_mm_srli_epi32::<31>(b));
+            let step = _mm_set1_epi32(1);
+            let sel = |m: __m128i, a: __m128i, b: __m128i| _mm_or_si128(_mm_and_si128(m, a), _mm_andnot_si128(m, b));
+            let below = sel(zero, _mm_set1_epi32(0x8000_0001u32 as i32), _mm_sub_epi32(_mm_add_epi32(b, neg), step));
+            let above = sel(zero, step, _mm_add_epi32(_mm_sub_epi32(b, neg), step));
+            let (lo, hi) = (sel(over, below, b), sel(under, above, b));
+            // 1/d in f32; its sign (that of the f64, −0 and −∞ included) picks the side.
+            let inv = _mm_movelh_ps(_mm_cvtpd_ps(inv_xy), _mm_cvtpd_ps(inv_z));
+            let back = _mm_srai_epi32::<31>(_mm_castps_si128(inv));
+            let mut r = SlabRay { o_near: [0.0; 4], o_far: [0.0; 4], inv_dir: [0.0; 4], near: [0; 3] };
+            _mm_storeu_ps(r.o_near.as_mut_ptr(), _mm_castsi128_ps(sel(back, lo, hi)));
+            _mm_storeu_ps(r.o_far.as_mut_ptr(), _mm_castsi128_ps(sel(back, hi, lo)));
+            _mm_storeu_ps(r.inv_dir.as_mut_ptr(), inv);
+            let signs = _mm_movemask_ps(_mm_castsi128_ps(back)) as usize;
+            r.near = [signs & 1, 2 + ((signs >> 1) & 1), 4 + ((signs >> 2) & 1)];
+            r
+        }
+    }
+
+    /// `new` where SSE2 is not the baseline.
+    #[cfg(not(target_arch = "x86_64"))]
+    #[inline(always)]
+    fn new(ray: &Ray) -> Self {
+        Self::new_scalar(ray)
+    }
+
+    /// The walk's ray, axis by axis.
+    #[inline(always)]
+    #[cfg_attr(target_arch = "x86_64", allow(dead_code))]
+    fn new_scalar(ray: &Ray) -> Self {
         let inv = Vec3::ONE / ray.dir;
-        let (mut r, o) = (SlabRay { o_near: [0.0; 3], o_far: [0.0; 3], inv_dir: [0.0; 3], near: [0; 3] }, ray.origin);
+        let (mut r, o) = (SlabRay { o_near: [0.0; 4], o_far: [0.0; 4], inv_dir: [0.0; 4], near: [0; 3] }, ray.origin);
         for a in 0..3 {
             // The sign bit decides, so d = −0 (1/d = −∞) enters by the upper bound too.
             let neg = inv[a].is_sign_negative();

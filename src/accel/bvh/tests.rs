@@ -397,3 +397,32 @@ fn simd_slab_test_equals_the_lane_by_lane_one_bit_for_bit() {
     }
     assert!(checked > 2_000, "{checked}");
 }
+
+#[test]
+fn simd_slab_ray_equals_the_scalar_one_bit_for_bit() {
+    // Origins and directions of every kind: ordinary, tiny (subnormal in f32), huge (beyond
+    // f32), exact f32 values, ±0 (1/d = ±∞), ±∞.
+    let special = [0.0, -0.0, 1.0, -1.0, 0.1, -0.1, 1e-40, -1e-40, 1e-300, -1e-300, 3.5e38, -3.5e38, 1e300, -1e300];
+    let special = special.into_iter().chain([f64::INFINITY, f64::NEG_INFINITY, f32::MAX as f64, 0.5f32 as f64]);
+    let special: Vec<f64> = special.collect();
+    let mut rng = Rng(77);
+    let pick = |rng: &mut Rng| {
+        if rng.next() < 0.3 {
+            special[(rng.next() * special.len() as f64) as usize % special.len()]
+        } else {
+            let e = (rng.next() * 60.0 - 30.0) as i32;
+            (rng.next() * 2.0 - 1.0) * 10f64.powi(e)
+        }
+    };
+    for _ in 0..200_000 {
+        let o = Vec3::new(pick(&mut rng), pick(&mut rng), pick(&mut rng));
+        let d = Vec3::new(pick(&mut rng), pick(&mut rng), pick(&mut rng));
+        let ray = Ray { origin: o, dir: d };
+        let (a, b) = (SlabRay::new(&ray), SlabRay::new_scalar(&ray));
+        let bits = |v: &[f32; 4]| [v[0].to_bits(), v[1].to_bits(), v[2].to_bits()];
+        assert_eq!(bits(&a.o_near), bits(&b.o_near), "{o} {d}");
+        assert_eq!(bits(&a.o_far), bits(&b.o_far), "{o} {d}");
+        assert_eq!(bits(&a.inv_dir), bits(&b.inv_dir), "{o} {d}");
+        assert_eq!(a.near, b.near, "{o} {d}");
+    }
+}
