@@ -85,15 +85,18 @@ impl Aabb {
     pub fn slab(&self, ray: &Ray, inv_dir: Vec3, t_max: f64) -> Option<(f64, f64)> {
         let mut t0 = 0.0f64;
         let mut t1 = t_max;
+        // Arrays: a `DVec3` indexed by the loop's axis is a chain of branches per read.
+        let (o, inv_dir, lo, hi) =
+            (ray.origin.to_array(), inv_dir.to_array(), self.min.to_array(), self.max.to_array());
         for a in 0..3 {
             if inv_dir[a].is_infinite() {
-                if ray.origin[a] < self.min[a] || ray.origin[a] > self.max[a] {
+                if o[a] < lo[a] || o[a] > hi[a] {
                     return None;
                 }
                 continue;
             }
-            let ta = (self.min[a] - ray.origin[a]) * inv_dir[a];
-            let tb = (self.max[a] - ray.origin[a]) * inv_dir[a];
+            let ta = (lo[a] - o[a]) * inv_dir[a];
+            let tb = (hi[a] - o[a]) * inv_dir[a];
             let (near, far) = if ta <= tb { (ta, tb) } else { (tb, ta) };
             t0 = t0.max(near);
             t1 = t1.min(far);

@@ -32,17 +32,19 @@ impl AaBox {
         let mut t0 = f64::NEG_INFINITY;
         let mut t1 = f64::INFINITY;
         let (mut f0, mut f1) = (0u32, 0u32);
+        // Arrays: a `DVec3` indexed by the loop's axis is a chain of branches per read.
+        let (o, d, lo, hi) = (ray.origin.to_array(), ray.dir.to_array(), self.min.to_array(), self.max.to_array());
         for a in 0..3 {
-            let inv = 1.0 / ray.dir[a];
+            let inv = 1.0 / d[a];
             if inv.is_infinite() {
                 // Parallel to this slab: decided exactly, never 0·∞.
-                if ray.origin[a] < self.min[a] || ray.origin[a] > self.max[a] {
+                if o[a] < lo[a] || o[a] > hi[a] {
                     return None;
                 }
                 continue;
             }
-            let ta = (self.min[a] - ray.origin[a]) * inv;
-            let tb = (self.max[a] - ray.origin[a]) * inv;
+            let ta = (lo[a] - o[a]) * inv;
+            let tb = (hi[a] - o[a]) * inv;
             let (near, far, fn_, ff) = if ta <= tb {
                 (ta, tb, 2 * a as u32, 2 * a as u32 + 1)
             } else {
@@ -72,17 +74,17 @@ impl AaBox {
     /// Surface record: the face's outward normal, uv across the face.
     #[inline]
     pub fn surface(&self, ray: &Ray, hit: &Hit) -> LocalSurface {
-        let axis = (hit.prim / 2) as usize;
+        let axis = ((hit.prim / 2) as usize).min(2);
         let sign = if hit.prim % 2 == 1 { 1.0 } else { -1.0 };
-        let mut n = Vec3::ZERO;
+        let mut n = [0.0; 3];
         n[axis] = sign;
-        let mut p = ray.at(hit.t);
+        let (lo, hi) = (self.min.to_array(), self.max.to_array());
+        let mut p = ray.at(hit.t).to_array();
         // Snap to the face plane: the slab gives it exactly.
-        p[axis] = if sign > 0.0 { self.max[axis] } else { self.min[axis] };
+        p[axis] = if sign > 0.0 { hi[axis] } else { lo[axis] };
         let (ua, va) = ((axis + 1) % 3, (axis + 2) % 3);
-        let d = self.max - self.min;
-        let uv = [(p[ua] - self.min[ua]) / d[ua], (p[va] - self.min[va]) / d[va]];
-        LocalSurface::flat(p, n, uv)
+        let uv = [(p[ua] - lo[ua]) / (hi[ua] - lo[ua]), (p[va] - lo[va]) / (hi[va] - lo[va])];
+        LocalSurface::flat(Vec3::from_array(p), Vec3::from_array(n), uv)
     }
 
     /// Bounds.

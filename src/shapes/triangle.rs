@@ -159,9 +159,11 @@ pub fn badouel(ray: &Ray, v: &[Vec3; 3], t_max: f64) -> Option<(f64, [f64; 2])> 
         return None;
     }
     // Drop the dominant axis of n: the projected triangle then has the largest area.
-    let k = max_axis(n);
+    let k = max_axis(n).min(2);
     let (i1, i2) = ((k + 1) % 3, (k + 2) % 3);
-    let p = ray.at(t) - v[0];
+    // Arrays: a `DVec3` indexed at run time is a chain of branches per read.
+    let (n, e1, e2) = (n.to_array(), e1.to_array(), e2.to_array());
+    let p = (ray.at(t) - v[0]).to_array();
     let (u0, w0) = (p[i1], p[i2]);
     let (u1, w1, u2, w2) = (e1[i1], e1[i2], e2[i1], e2[i2]);
     // [u1 u2; w1 w2]·(α, β) = (u0, w0); the determinant is n[k], the largest component.
