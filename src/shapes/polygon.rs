@@ -124,8 +124,13 @@ impl Polygon {
     /// The crossing count and the winding number of the boundary around `p` (a point in
     /// the plane), with the half-open rule of the module header.
     pub fn crossings_and_winding(&self, p: Vec3) -> (u32, i32) {
-        let (iu, iv) = (self.axes[0] as usize, self.axes[1] as usize);
-        let rel = |q: Vec3| (q[iu] - p[iu], q[iv] - p[iv]);
+        // Arrays: a `DVec3` indexed at run time is a chain of branches per read.
+        let (iu, iv) = ((self.axes[0] as usize).min(2), (self.axes[1] as usize).min(2));
+        let p = p.to_array();
+        let rel = |q: Vec3| {
+            let q = q.to_array();
+            (q[iu] - p[iu], q[iv] - p[iv])
+        };
         let mut crossings = 0u32;
         let mut winding = 0i32;
         let mut prev = rel(self.verts[self.verts.len() - 1]);

@@ -88,9 +88,11 @@ impl ShearedRay {
     pub fn new(ray: &Ray) -> Self {
         let d = ray.dir;
         debug_assert!(d != Vec3::ZERO);
-        let kz = max_axis(d);
+        let kz = max_axis(d).min(2);
         let mut kx = (kz + 1) % 3;
         let mut ky = (kx + 1) % 3;
+        // An array: a `DVec3` indexed at run time is a chain of branches per read.
+        let d = d.to_array();
         if d[kz] < 0.0 {
             // Keep the winding, so the sign of det still tells front from back.
             std::mem::swap(&mut kx, &mut ky);
