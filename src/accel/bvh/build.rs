@@ -159,9 +159,10 @@ fn pad(b: Aabb) -> Aabb {
 fn find_split(items: &mut [Item], node_bounds: &Aabb) -> Option<usize> {
     let n = items.len();
     let cb = items.iter().fold(Aabb::EMPTY, |b, it| b.grow(it.centroid));
-    let extent = cb.max - cb.min;
-    let bin_of = |c: f64, axis: usize| -> usize {
-        let f = (c - cb.min[axis]) / extent[axis] * SAH_BINS as f64;
+    // Arrays: a `DVec3` indexed by a run-time axis is a chain of branches per read.
+    let (lo, extent) = (cb.min.to_array(), (cb.max - cb.min).to_array());
+    let bin_of = |c: Vec3, axis: usize| -> usize {
+        let f = (c.to_array()[axis] - lo[axis]) / extent[axis] * SAH_BINS as f64;
         (f as usize).min(SAH_BINS - 1)
     };
     // (cost, axis, bins to the left of the split)
@@ -173,7 +174,7 @@ fn find_split(items: &mut [Item], node_bounds: &Aabb) -> Option<usize> {
         let mut counts = [0usize; SAH_BINS];
         let mut boxes = [Aabb::EMPTY; SAH_BINS];
         for it in items.iter() {
-            let b = bin_of(it.centroid[axis], axis);
+            let b = bin_of(it.centroid, axis);
             counts[b] += 1;
             boxes[b] = boxes[b].union(&it.bounds);
         }
@@ -209,7 +210,7 @@ fn find_split(items: &mut [Item], node_bounds: &Aabb) -> Option<usize> {
     // Partition in place (unstable), left = bins below the split.
     let mut mid = 0;
     for i in 0..n {
-        if bin_of(items[i].centroid[axis], axis) < split_bin {
+        if bin_of(items[i].centroid, axis) < split_bin {
             items.swap(i, mid);
             mid += 1;
         }
