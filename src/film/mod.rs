@@ -38,19 +38,89 @@ impl Format {
     }
 }
 
+/// One linear channel's 8-bit sRGB code, computed: the sRGB curve of the value clipped to
+/// [0, 1], times 255, rounded half up (NaN gives 0).
+fn srgb8_direct(c: f32) -> u8 {
+    let e = srgb_encode((c as f64).clamp(0.0, 1.0));
+    (e * 255.0 + 0.5).floor().clamp(0.0, 255.0) as u8
+}
+
+/// Buckets of `Srgb8Table`: [i/4096, (i+1)/4096) each. The steepest part of the curve
+/// (12.92·255 codes per unit near 0) changes the code less than once per bucket.
+const SRGB8_BUCKETS: usize = 4096;
+
+/// `srgb8_direct` as a table. The code is a non-decreasing step function of the value, so
+/// it is fixed by the 255 steps: `first[k]`, the smallest f32 whose code is at least k,
+/// found by bisection on the f32 bit patterns of [0, 1] with `srgb8_direct` itself (so a
+/// step sits exactly where the computed curve puts it, not where the exact one would).
+/// A value's code is the number of steps at or below it: from the code at its bucket's
+/// lower edge, one or two comparisons. The test compares it with `srgb8_direct` around
+/// every step, ulp by ulp, and at a million other values.
+struct Srgb8Table {
+    /// `first[k]` for k in 1..=255 (`first[0]` is 0).
+    first: [f32; 256],
+    /// The code at each bucket's lower edge.
+    bucket: [u8; SRGB8_BUCKETS],
+}
+
+impl Srgb8Table {
+    fn get() -> &'static Srgb8Table {
+        static T: std::sync::OnceLock<Box<Srgb8Table>> = std::sync::OnceLock::new();
+        T.get_or_init(|| {
+            let mut first = [0.0f32; 256];
+            for (k, f) in first.iter_mut().enumerate().skip(1) {
+                // Smallest bits in [0, 1.0f32] with code ≥ k: code(1.0) = 255 ≥ k.
+                let (mut lo, mut hi) = (0u32, 1.0f32.to_bits());
+                while lo < hi {
+                    let mid = lo + (hi - lo) / 2;
+                    if srgb8_direct(f32::from_bits(mid)) as usize >= k {
+                        hi = mid;
+                    } else {
+                        lo = mid + 1;
+                    }
+                }
+                *f = f32::from_bits(lo);
+            }
+            let mut bucket = [0u8; SRGB8_BUCKETS];
+            for (i, b) in bucket.iter_mut().enumerate() {
+                *b = srgb8_direct(i as f32 / SRGB8_BUCKETS as f32);
+            }
+            Box::new(Srgb8Table { first, bucket })
+        })
+    }
+
+    /// `srgb8_direct(c)`.
+    #[inline]
+    fn code(&self, c: f32) -> u8 {
+        if !(c > 0.0) {
+            return 0; // zero, negative or NaN
+        }
+        if c >= 1.0 {
+            return 255;
+        }
+        // c·4096 is exact; the cast floors it into 0..4096.
+        let mut k = self.bucket[((c * SRGB8_BUCKETS as f32) as usize).min(SRGB8_BUCKETS - 1)];
+        while k < 255 && c >= self.first[k as usize + 1] {
+            k += 1;
+        }
+        k
+    }
+}
+
 impl Image {
     /// A black image.
     pub fn new(width: u32, height: u32) -> Self {
         Image { width, height, pixels: vec![[0.0; 3]; (width * height) as usize] }
     }
 
-    /// The 8-bit sRGB encoding (clipped to [0, 1], rounded to nearest).
+    /// The 8-bit sRGB encoding (clipped to [0, 1], rounded to nearest): `srgb8_direct` of
+    /// every channel, read from `Srgb8Table` (the same bytes, without a `powf` each).
     pub fn to_srgb8(&self) -> Vec<u8> {
+        let table = Srgb8Table::get();
         let mut out = Vec::with_capacity(self.pixels.len() * 3);
         for p in &self.pixels {
             for &c in p {
-                let e = srgb_encode((c as f64).clamp(0.0, 1.0));
-                out.push((e * 255.0 + 0.5).floor().clamp(0.0, 255.0) as u8);
+                out.push(table.code(c));
             }
         }
         out
@@ -120,6 +190,35 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_srgb8_table_is_the_computed_encoding() {
+        let t = Srgb8Table::get();
+        // Every step ulp by ulp around it, so a step misplaced by the bisection, or a
+        // computed curve that is not monotone there, shows.
+        for k in 1..256 {
+            let b = t.first[k].to_bits() as i64;
+            for bits in (b - 3000).max(0)..=(b + 3000).min(1.0f32.to_bits() as i64) {
+                let c = f32::from_bits(bits as u32);
+                assert_eq!(t.code(c), srgb8_direct(c), "{c:e} (step {k})");
+            }
+        }
+        // Between the steps, and what is not in (0, 1).
+        let mut x = 0x2545_f491u64;
+        for _ in 0..1_000_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let c = f32::from_bits((x >> 32) as u32 % 1.0f32.to_bits());
+            assert_eq!(t.code(c), srgb8_direct(c), "{c:e}");
+        }
+        for c in [0.0, -0.0, -1.0, 1.0, 1.5, f32::MIN_POSITIVE, 1e-45, f32::INFINITY, f32::NEG_INFINITY, f32::NAN] {
+            assert_eq!(t.code(c), srgb8_direct(c), "{c:e}");
+        }
+        // The steps of the exact curve: code 1 from 0.5/255 encoded, code 255 just below 1.
+        assert!((t.first[1] as f64 * 12.92 * 255.0 - 0.5).abs() < 1e-4);
+        assert_eq!(t.code(1.0f32.next_down()), 255);
+    }
 
     #[test]
     fn srgb8_encoding() {
