@@ -92,8 +92,8 @@ impl Srgb8Table {
     /// `srgb8_direct(c)`.
     #[inline]
     fn code(&self, c: f32) -> u8 {
-        if !(c > 0.0) {
-            return 0; // zero, negative or NaN
+        if c.is_nan() || c <= 0.0 {
+            return 0;
         }
         if c >= 1.0 {
             return 255;
