@@ -334,7 +334,9 @@ fn table_n(p: &[(f64, f64)], lambda_nm: f64) -> f64 {
 fn table_interval(p: &[(f64, f64)], lambda_nm: f64) -> usize {
     let n = p.len();
     let (first, last) = (p[0].0, p[n - 1].0);
-    let g = (((lambda_nm - first) / (last - first) * (n - 1) as f64) as usize + 1).clamp(1, n - 1);
+    // The grid position is in (0, n − 1) here; the cast to i32, cheaper than to usize on
+    // x86-64, floors it the same.
+    let g = ((((lambda_nm - first) / (last - first) * (n - 1) as f64) as i32).max(0) as usize + 1).clamp(1, n - 1);
     let inside = |i: usize| p[i - 1].0 <= lambda_nm && lambda_nm < p[i].0;
     if inside(g) {
         g
