@@ -209,11 +209,9 @@ pub fn phong_factors(n: Vec3, l: Vec3, v: Vec3, shininess: f64) -> (f64, f64) {
 /// usual case, and several times cheaper than `powf`), else `powf`.
 #[inline]
 pub fn specular_power(x: f64, shininess: f64) -> f64 {
-    // Whole in [0, 4096] without `fract` (a libm call); `powi_whole` is `powi`'s products.
-    if (0.0..=4096.0).contains(&shininess) && (shininess as u32) as f64 == shininess {
-        crate::math::fp::powi_whole(x, shininess as u32)
-    } else {
-        x.powf(shininess)
+    match crate::math::fp::whole_up_to(shininess, 4096) {
+        Some(n) => crate::math::fp::powi_whole(x, n),
+        None => x.powf(shininess),
     }
 }
 

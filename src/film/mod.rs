@@ -65,7 +65,7 @@ struct Srgb8Table {
 
 impl Srgb8Table {
     fn get() -> &'static Srgb8Table {
-        static T: std::sync::OnceLock<Box<Srgb8Table>> = std::sync::OnceLock::new();
+        static T: std::sync::OnceLock<Srgb8Table> = std::sync::OnceLock::new();
         T.get_or_init(|| {
             let mut first = [0.0f32; 256];
             for (k, f) in first.iter_mut().enumerate().skip(1) {
@@ -85,7 +85,7 @@ impl Srgb8Table {
             for (i, b) in bucket.iter_mut().enumerate() {
                 *b = srgb8_direct(i as f32 / SRGB8_BUCKETS as f32);
             }
-            Box::new(Srgb8Table { first, bucket })
+            Srgb8Table { first, bucket }
         })
     }
 

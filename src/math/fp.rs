@@ -365,6 +365,13 @@ fn split(a: f64) -> (f64, f64) {
     (hi, a - hi)
 }
 
+/// `p` as a whole number, if it is one in `[0, max]`: the test without `fract` (a libm call
+/// on baseline x86-64), by a cast, which truncates (NaN to 0).
+#[inline]
+pub fn whole_up_to(p: f64, max: u32) -> Option<u32> {
+    ((0.0..=max as f64).contains(&p) && (p as u32) as f64 == p).then_some(p as u32)
+}
+
 /// t^n by repeated squaring, inline: the products of `f64::powi` (compiler-builtins'
 /// `__powidf2`, which a run-time exponent calls, behind a call) in the same order, so the
 /// same bits (test in `math::num`).
@@ -456,6 +463,18 @@ mod tests {
         }
         for x in xs {
             assert_eq!(floor_i64(x), x.floor() as i64, "{x:e}");
+        }
+    }
+
+    #[test]
+    fn whole_exponents_are_told_from_the_rest() {
+        assert_eq!(whole_up_to(4.0, 16), Some(4));
+        assert_eq!(whole_up_to(0.0, 16), Some(0));
+        assert_eq!(whole_up_to(-0.0, 16), Some(0));
+        assert_eq!(whole_up_to(16.0, 16), Some(16));
+        assert_eq!(whole_up_to(4096.0, 4096), Some(4096));
+        for p in [4.5, 0.125, 1.0 + f64::EPSILON, 17.0, -1.0, f64::NAN, f64::INFINITY, 1e300] {
+            assert_eq!(whole_up_to(p, 16), None, "{p}");
         }
     }
 

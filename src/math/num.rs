@@ -49,10 +49,8 @@ impl Num for f64 {
 /// usual superquadrics, several times cheaper than `powf`, which takes the rest.
 #[inline]
 pub fn pow(t: f64, p: f64) -> f64 {
-    // p whole in [0, 16], without `fract` (a libm call on baseline x86-64): the cast
-    // truncates, NaN to 0.
-    if (0.0..=16.0).contains(&p) && (p as u32) as f64 == p {
-        crate::math::fp::powi_whole(t, p as u32)
+    if let Some(n) = crate::math::fp::whole_up_to(p, 16) {
+        crate::math::fp::powi_whole(t, n)
     } else if p == 0.5 {
         t.sqrt()
     } else if p == 0.25 {
