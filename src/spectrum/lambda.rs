@@ -189,36 +189,55 @@ impl LambdaPdf {
 }
 
 impl<const L: usize> SampledWavelengths<L> {
+    /// The stratified packet of `n ≤ L` lanes at offset `u`. Every lane below n has a
+    /// non-zero density, so the packet carries n lanes; each is written into the packet in
+    /// one pass (lanes n..L stay padding), with the values `from_lambdas` gives.
+    #[inline(always)]
+    fn stratified_in(n: usize, u: f64, p: LambdaPdf) -> Self {
+        // u in [0, 1] once (NaN → 0), so that each lane's position (i + u)/n lies in
+        // [0, 1] without a clamp of its own.
+        let u = if u > 0.0 { u.min(1.0) } else { 0.0 };
+        let inv_n = 1.0 / n as f64;
+        let mut wl = Self::spectral_empty(n as u16, lane_mask(n));
+        let bound = super::importance_bound();
+        match p {
+            LambdaPdf::Uniform => {
+                for i in 0..n {
+                    let l = LAMBDA_MIN_NM + (i as f64 + u) * inv_n * RANGE_NM;
+                    wl.set_lane_in_range(i, l.min(LAMBDA_MAX_NM), 1.0 / RANGE_NM, RANGE_NM * inv_n, bound);
+                }
+            }
+            LambdaPdf::Visible => {
+                // The table is fetched once for all lanes.
+                let cells = visible_cells();
+                for i in 0..n {
+                    // x ∈ [0, C]: the cast is a floor, and only its top needs a clamp.
+                    let x = (i as f64 + u) * inv_n * VISIBLE_CELLS as f64;
+                    let j = (x as i32 as usize).min(VISIBLE_CELLS - 1);
+                    let c = &cells[j];
+                    // The table's λ lies in [360, 830] nm.
+                    let l = (c.lambda0 + (x - j as f64) * c.width).min(LAMBDA_MAX_NM);
+                    wl.set_lane_in_range(i, l, c.pdf, c.inv_pdf * inv_n, bound);
+                }
+            }
+        }
+        wl
+    }
+
     /// `n` lanes by `strategy` from the sample's random number `u ∈ [0, 1)` (ignored by
     /// `Fixed`). Lanes `n..L` are padding with zero density. Requires `1 ≤ n ≤ L ≤ 64`.
     pub fn sample(n: usize, u: f64, strategy: WavelengthSampling) -> Self {
         debug_assert!(n >= 1 && n <= L && L <= 64);
         let p = strategy.pdf;
-        let mut lambda_nm = [LAMBDA_MIN_NM; L];
-        let mut pdf = [0.0; L];
-        let mut inv_pdf = [0.0; L];
         match strategy.placement {
             Placement::Fixed | Placement::Stratified => {
                 let u = if strategy.placement == Placement::Fixed { 0.5 } else { u };
-                let inv_n = 1.0 / n as f64;
-                match p {
-                    LambdaPdf::Uniform => {
-                        for i in 0..n {
-                            lambda_nm[i] = LAMBDA_MIN_NM + (i as f64 + u) * inv_n * RANGE_NM;
-                            (pdf[i], inv_pdf[i]) = (1.0 / RANGE_NM, RANGE_NM);
-                        }
-                    }
-                    LambdaPdf::Visible => {
-                        // The table is fetched once for all lanes.
-                        let cells = visible_cells();
-                        for i in 0..n {
-                            let (l, c) = visible_at(cells, (i as f64 + u) * inv_n);
-                            (lambda_nm[i], pdf[i], inv_pdf[i]) = (l, c.pdf, c.inv_pdf);
-                        }
-                    }
-                }
+                Self::stratified_in(n.min(L), u, p)
             }
             Placement::Hero => {
+                let mut lambda_nm = [LAMBDA_MIN_NM; L];
+                let mut pdf = [0.0; L];
+                let mut inv_pdf = [0.0; L];
                 let h = (p.sample(u) - LAMBDA_MIN_NM) / RANGE_NM;
                 let mut sum = 0.0;
                 for i in 0..n {
@@ -228,9 +247,9 @@ impl<const L: usize> SampledWavelengths<L> {
                 let d = sum / n as f64;
                 pdf[..n].fill(d);
                 inv_pdf[..n].fill(1.0 / d);
+                Self::from_lambdas(lambda_nm, pdf, inv_pdf, lane_mask(n))
             }
         }
-        Self::from_lambdas(lambda_nm, pdf, inv_pdf, lane_mask(n))
     }
 }
 
@@ -360,6 +379,48 @@ mod tests {
                 // The test has teeth: its standard error is below 0.5 % of the integral.
                 assert!(se < 5e-3 * want, "{s:?} n = {n}: se {se}");
                 assert!((mean - want).abs() < 5.0 * se, "{s:?} n = {n}: {mean} ± {se} against {want}");
+            }
+        }
+    }
+
+    /// The stratified and fixed packets as `from_lambdas` builds them from the lanes'
+    /// wavelengths and densities: the reference for the one-pass construction.
+    fn through_from_lambdas<const L: usize>(n: usize, u: f64, s: WavelengthSampling) -> SampledWavelengths<L> {
+        let u = if s.placement == Placement::Fixed { 0.5 } else { u };
+        let (mut lambda_nm, mut pdf, mut inv_pdf) = ([LAMBDA_MIN_NM; L], [0.0; L], [0.0; L]);
+        for i in 0..n {
+            let v = (i as f64 + u) * (1.0 / n as f64);
+            (lambda_nm[i], pdf[i], inv_pdf[i]) = match s.pdf {
+                LambdaPdf::Uniform => (LAMBDA_MIN_NM + v * RANGE_NM, 1.0 / RANGE_NM, RANGE_NM),
+                LambdaPdf::Visible => {
+                    let (l, c) = visible_at(visible_cells(), v);
+                    (l, c.pdf, c.inv_pdf)
+                }
+            };
+        }
+        SampledWavelengths::from_lambdas(lambda_nm, pdf, inv_pdf, lane_mask(n))
+    }
+
+    #[test]
+    fn one_pass_packets_are_the_packets_of_their_lanes_bit_for_bit() {
+        let mut rng = Rng::for_pixel(7, 0);
+        for s in &ALL[..4] {
+            for n in 1..=8usize {
+                for k in 0..2000 {
+                    let u = match k {
+                        0 => 0.0,
+                        1 => 1.0 - f64::EPSILON / 2.0,
+                        2 => 1.0,
+                        _ => rng.next_f64(),
+                    };
+                    assert_eq!(
+                        SampledWavelengths::<8>::sample(n, u, *s),
+                        through_from_lambdas::<8>(n, u, *s),
+                        "{s:?} {n} {u}"
+                    );
+                }
+                let u = rng.next_f64();
+                assert_eq!(SampledWavelengths::<16>::sample(n, u, *s), through_from_lambdas::<16>(n, u, *s));
             }
         }
     }

@@ -90,7 +90,7 @@ impl<const L: usize> SampledWavelengths<L> {
     /// A spectral packet whose lanes are all padding (360 nm, zero density), to be filled
     /// by `set_lane`; `lanes` is the count that will carry light.
     #[inline(always)]
-    fn spectral_empty(lanes: u16, mask: u64) -> Self {
+    pub(crate) fn spectral_empty(lanes: u16, mask: u64) -> Self {
         SampledWavelengths {
             lambda_nm: [LAMBDA_MIN_NM; L],
             pdf: [0.0; L],
@@ -106,11 +106,33 @@ impl<const L: usize> SampledWavelengths<L> {
     /// Lane `i` at `lambda_nm` with density `pdf`, and 1/(pdf·n) for its importance, n
     /// the carrying lanes (`importance_bound` interpolated at the lane's knot).
     #[inline(always)]
-    fn set_lane(&mut self, i: usize, lambda_nm: f64, pdf: f64, inv_pdf_n: f64, bound: &[f64; DENSE_ROWS]) {
+    pub(crate) fn set_lane(&mut self, i: usize, lambda_nm: f64, pdf: f64, inv_pdf_n: f64, bound: &[f64; DENSE_ROWS]) {
         // x ∈ [0, 470] (NaN → 0 by the cast); the cast to i32, cheaper than to usize
         // on x86-64, is a floor there.
         let x = (lambda_nm - LAMBDA_MIN_NM).clamp(0.0, LAMBDA_MAX_NM - LAMBDA_MIN_NM);
         let k = ((x as i32).max(0) as usize).min(DENSE_ROWS - 2);
+        let f = x - k as f64;
+        self.lambda_nm[i] = lambda_nm;
+        self.pdf[i] = pdf;
+        self.knot[i] = k as u16;
+        self.frac[i] = f;
+        self.imp[i] = (bound[k] + (bound[k + 1] - bound[k]) * f) * inv_pdf_n;
+    }
+
+    /// `set_lane` for a wavelength known to lie in [360, 830] nm (not NaN): the same
+    /// values without the clamp.
+    #[inline(always)]
+    pub(crate) fn set_lane_in_range(
+        &mut self,
+        i: usize,
+        lambda_nm: f64,
+        pdf: f64,
+        inv_pdf_n: f64,
+        bound: &[f64; DENSE_ROWS],
+    ) {
+        debug_assert!((LAMBDA_MIN_NM..=LAMBDA_MAX_NM).contains(&lambda_nm));
+        let x = lambda_nm - LAMBDA_MIN_NM;
+        let k = (x as i32 as usize).min(DENSE_ROWS - 2);
         let f = x - k as f64;
         self.lambda_nm[i] = lambda_nm;
         self.pdf[i] = pdf;
@@ -206,7 +228,7 @@ impl<const L: usize> SampledWavelengths<L> {
 /// wavelength moves any linear sRGB channel (M the XYZ → sRGB matrix, c̄ the CIE 1931
 /// functions). Each channel's bound is linear in c̄ and their maximum is convex, so the
 /// linear interpolation of the rows bounds it from above between rows too.
-fn importance_bound() -> &'static [f64; DENSE_ROWS] {
+pub(crate) fn importance_bound() -> &'static [f64; DENSE_ROWS] {
     static B: std::sync::OnceLock<[f64; DENSE_ROWS]> = std::sync::OnceLock::new();
     B.get_or_init(|| {
         let mut b = [0.0; DENSE_ROWS];
