@@ -322,7 +322,8 @@ fn bracketed_newton(p: &Poly, a: f64, b: f64, fa: f64, floor: f64) -> f64 {
 /// (near-misses of the singular points taken as hits, see `fp::LAGUERRE_IMAG_REL`);
 /// Sturm 0, 0, 0, 0 (a second seed: the same zeros, Laguerre 5675 and 1008). On random
 /// quartics with a close pair (`random_clustered_quartics`) Sturm misjudges 7 in 10⁵,
-/// the closed form 11, so Sturm is the default; the closed form is about 1.5× faster.
+/// the closed form 11, so Sturm is the default; the closed form is 1.6–2.8× faster per torus
+/// intersection (the `million` test's timing line; 2026-12-17).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum PolySolver {
     /// Closed forms up to degree 4 ([`closed_form`]); higher degrees use Sturm.

@@ -118,6 +118,51 @@ pub fn cubic(a: f64, b: f64, c: f64, d: f64) -> Roots {
     finish(out, &orig)
 }
 
+/// The largest real root of the resolvent z³ + b z² + c z + d (d < 0, so it has a positive
+/// one), as `cubic(1, b, c, d).last()` gives it, without polishing the roots the quartic
+/// does not use: the closed form's largest candidate alone is polished and, if it is a
+/// root, returned. When the candidates cannot be trusted that way (a near-double complex
+/// pair in the one-real-root case, whose resolved roots may lie above it, or a candidate
+/// that polishing does not take to a root), the full `cubic` decides.
+fn largest_resolvent_root(b: f64, c: f64, d: f64) -> f64 {
+    let full = || cubic(1.0, b, c, d).last().copied().unwrap_or(0.0);
+    if d == 0.0 {
+        return full(); // −q² underflowed: the cubic's own case of a root at 0
+    }
+    let s = b / 3.0;
+    let p = c - 3.0 * s * s;
+    let q = d - s * (c - 2.0 * s * s);
+    let (h, t) = (0.5 * q, p / 3.0);
+    let disc = h * h + t * t * t;
+    let x0 = if disc > 0.0 {
+        let big = (h.abs() + disc.sqrt()).cbrt();
+        let u = if h > 0.0 { -big } else { big };
+        let v = -t / u;
+        if (u - v).abs() <= NEAR_DOUBLE_REL * (u.abs() + v.abs()) {
+            return full();
+        }
+        u + v - s
+    } else if t == 0.0 {
+        -s
+    } else {
+        // Viète's k = 0 root: cos(φ/3) with φ/3 ∈ [0, π/3] is the largest of the three.
+        let rho = (-t).sqrt();
+        let phi = (-h / (rho * rho * rho)).clamp(-1.0, 1.0).acos() / 3.0;
+        2.0 * rho * phi.cos() - s
+    };
+    let orig = Poly::new(&[d, c, b, 1.0]);
+    let is_root = |x: f64| orig.eval(x).abs() <= POLY_ZERO_REL * orig.eval_bound(x);
+    let mut x = polish(&orig, x0, POLISH_STEPS);
+    if !is_root(x) {
+        x = polish(&orig, x, 4 * POLISH_STEPS);
+    }
+    if is_root(x) {
+        x
+    } else {
+        full()
+    }
+}
+
 /// Real roots of a x⁴ + b x³ + c x² + d x + e (a cubic if a = 0).
 pub fn quartic(a: f64, b: f64, c: f64, d: f64, e: f64) -> Roots {
     if a == 0.0 {
@@ -137,13 +182,8 @@ pub fn quartic(a: f64, b: f64, c: f64, d: f64, e: f64) -> Roots {
     let p = c - 6.0 * s2;
     let q = d - s * (2.0 * c - 8.0 * s2);
     let r = e - s * (d - s * (c - 3.0 * s2));
-    // Largest resolvent root; the cubic solver has polished it on the resolvent.
-    let z = if q == 0.0 {
-        0.0
-    } else {
-        let res = cubic(1.0, 2.0 * p, p * p - 4.0 * r, -q * q);
-        res.last().copied().unwrap_or(0.0).max(0.0)
-    };
+    // Largest resolvent root, polished on the resolvent.
+    let z = if q == 0.0 { 0.0 } else { largest_resolvent_root(2.0 * p, p * p - 4.0 * r, -q * q).max(0.0) };
     if z == 0.0 {
         // Biquadratic: y² = w with w² + p w + r = 0.
         let mut w = Roots::EMPTY;
@@ -215,5 +255,68 @@ mod tests {
         let dbl = cubic(1.0, 0.0, -3.0, 2.0);
         assert_eq!(dbl.len(), 3, "{:?}", &*dbl);
         assert!((dbl[0] + 2.0).abs() < 1e-14 && (dbl[2] - 1.0).abs() < 1e-7);
+    }
+
+    /// The shortcut against `cubic(..).last()` on the resolvents of random quartics: well
+    /// separated roots, close pairs and near-double roots (the quartic's roots drawn in
+    /// clusters), over scales from 1e-3 to 1e3.
+    #[test]
+    fn the_largest_resolvent_root_is_the_cubics_largest() {
+        use crate::shapes::testing::Rng;
+        let mut rng = Rng(0x7E5017);
+        let (mut same, mut n) = (0usize, 0usize);
+        for k in 0..200_000 {
+            let scale = 10f64.powf(6.0 * rng.next() - 3.0);
+            // Four real roots, or two and a complex pair; clusters for near-double roots.
+            let c0 = scale * (2.0 * rng.next() - 1.0);
+            let spread = scale * 10f64.powf(-8.0 * rng.next());
+            let roots: Vec<f64> = (0..4).map(|_| c0 + spread * (2.0 * rng.next() - 1.0)).collect();
+            let mut poly = [1.0, 0.0, 0.0, 0.0, 0.0]; // descending: x⁴ + b x³ + c x² + d x + e
+            if k % 3 == 0 {
+                // (x² + αx + β)(x − r₀)(x − r₁) with a complex pair when α² < 4β.
+                let (al, be) = (scale * (2.0 * rng.next() - 1.0), scale * scale * rng.next());
+                let quad = [1.0, al, be];
+                let lin = [1.0, -(roots[0] + roots[1]), roots[0] * roots[1]];
+                poly = [0.0; 5];
+                for i in 0..3 {
+                    for j in 0..3 {
+                        poly[i + j] += quad[i] * lin[j];
+                    }
+                }
+            } else {
+                for r in &roots {
+                    for i in (1..5).rev() {
+                        poly[i] -= r * poly[i - 1];
+                    }
+                }
+            }
+            let [_, b, c, d, e] = poly;
+            let s = 0.25 * b;
+            let s2 = s * s;
+            let p = c - 6.0 * s2;
+            let q = d - s * (2.0 * c - 8.0 * s2);
+            let r = e - s * (d - s * (c - 3.0 * s2));
+            if q == 0.0 {
+                continue;
+            }
+            let (rb, rc, rd) = (2.0 * p, p * p - 4.0 * r, -q * q);
+            let want = cubic(1.0, rb, rc, rd).last().copied().unwrap_or(0.0);
+            let got = largest_resolvent_root(rb, rc, rd);
+            n += 1;
+            if got.to_bits() == want.to_bits() {
+                same += 1;
+                continue;
+            }
+            // Otherwise both are the top of a near-double pair: the same root to the
+            // precision a double root has (√ε), and each a root of the resolvent.
+            let res = Poly::new(&[rd, rc, rb, 1.0]);
+            let at_zero = |x: f64| res.eval(x).abs() <= POLY_ZERO_REL * res.eval_bound(x);
+            assert!(
+                (got - want).abs() <= 1e-7 * want.abs().max(got.abs()) && at_zero(got),
+                "{k}: {got} against {want}, resolvent [{rb}, {rc}, {rd}]"
+            );
+        }
+        // Nearly always the very same bits.
+        assert!(n > 180_000 && same as f64 >= 0.999 * n as f64, "{same} of {n}");
     }
 }
