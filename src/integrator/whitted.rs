@@ -401,7 +401,11 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         // Per-lane Fresnel and refracted direction. Non-dispersive interfaces evaluate
         // once and share the answer (`uniform`: one direction for every lane, and no
         // per-lane directions are kept).
-        let uniform = (0..L).all(|i| n1[i] == n1[0] && n2[i] == n2[0]);
+        // Every lane compared, without an early exit, so the compares are packed.
+        let mut uniform = true;
+        for i in 0..L {
+            uniform &= (n1[i] == n1[0]) & (n2[i] == n2[0]);
+        }
         let mut kr = rs;
         let mut kt = SampledSpectrum::zero();
         let mut dirs: [Option<Vec3>; L] = [None; L];

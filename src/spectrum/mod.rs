@@ -275,6 +275,23 @@ impl<const L: usize> SampledSpectrum<L> {
     pub fn max_in(&self, mask: u64) -> f64 {
         // Branch-free (selects the compiler can vectorise); a NaN lane is skipped, as by
         // `f64::max`.
+        if mask & lane_mask(L) == lane_mask(L) {
+            // Every lane: no mask to test; for an even width, two running maxima (the even
+            // and the odd lanes), which packed selects keep. The maximum does not depend on
+            // the order it is taken in.
+            let mut a = [0.0f64; 2];
+            for i in (0..L - L % 2).step_by(2) {
+                for j in 0..2 {
+                    let v = self.0[i + j];
+                    a[j] = if v > a[j] { v } else { a[j] };
+                }
+            }
+            if L % 2 == 1 {
+                let v = self.0[L - 1];
+                a[0] = if v > a[0] { v } else { a[0] };
+            }
+            return if a[1] > a[0] { a[1] } else { a[0] };
+        }
         let mut m = 0.0f64;
         for i in 0..L {
             let v = if (mask >> i) & 1 != 0 { self.0[i] } else { 0.0 };
@@ -420,6 +437,37 @@ mod tests {
         assert_eq!(padded.carrying(), 5);
         assert_eq!(padded.mask, 0b11111);
         assert_eq!(padded.lambda_nm[0], 360.0);
+    }
+
+    /// `max_in` against its definition (the largest positive lane in the mask, NaN lanes
+    /// skipped, 0 if none), for every mask of a few widths and lanes drawn from zeros,
+    /// negatives, NaN, infinities and ordinary values.
+    fn max_in_is_its_definition<const L: usize>() {
+        let pool = [0.0, -0.0, 1.5, -2.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 3.25, 1e-300, 7.0];
+        let mut state = 0x9E37_79B9_7F4A_7C15u64 ^ L as u64;
+        for _ in 0..4000 {
+            let mut v = [0.0; L];
+            for x in v.iter_mut() {
+                state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                *x = pool[(state >> 33) as usize % pool.len()];
+            }
+            let s = SampledSpectrum(v);
+            for mask in 0..(1u64 << L) {
+                let want = (0..L).filter(|&i| mask & (1 << i) != 0 && v[i] > 0.0).map(|i| v[i]).fold(0.0f64, f64::max);
+                let got = s.max_in(mask);
+                assert_eq!(got.to_bits(), want.to_bits(), "{v:?} {mask:b}");
+            }
+            // Bits above the width do not matter.
+            assert_eq!(s.max_in(u64::MAX).to_bits(), s.max_in(lane_mask(L)).to_bits());
+        }
+    }
+
+    #[test]
+    fn max_in_takes_the_largest_positive_lane_of_the_mask() {
+        max_in_is_its_definition::<1>();
+        max_in_is_its_definition::<3>();
+        max_in_is_its_definition::<4>();
+        max_in_is_its_definition::<8>();
     }
 
     #[test]
