@@ -401,11 +401,15 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         // Per-lane Fresnel and refracted direction. Non-dispersive interfaces evaluate
         // once and share the answer (`uniform`: one direction for every lane, and no
         // per-lane directions are kept).
-        // Every lane compared, without an early exit, so the compares are packed.
-        let mut uniform = true;
-        for i in 0..L {
-            uniform &= (n1[i] == n1[0]) & (n2[i] == n2[0]);
-        }
+        // Without dispersion on either side both indices are one value in every lane
+        // (`ior_of`), so lane 0 answers for all.
+        let other = if si.entering { media.top() } else { media_t.top() };
+        let dispersive = m.ior.is_dispersive() || other.is_some_and(|o| self.material_of(o).ior.is_dispersive());
+        let uniform = if dispersive {
+            (0..L).all(|i| n1[i] == n1[0] && n2[i] == n2[0])
+        } else {
+            !n1[0].is_nan() && !n2[0].is_nan()
+        };
         let mut kr = rs;
         let mut kt = SampledSpectrum::zero();
         let mut dirs: [Option<Vec3>; L] = [None; L];
