@@ -218,7 +218,7 @@ impl Spectrum {
     }
 
     /// `sample` in spectral mode for a spectrum that is not a constant.
-    #[inline]
+    #[inline(always)]
     fn sample_spectral<const L: usize>(&self, wl: &SampledWavelengths<L>) -> SampledSpectrum<L> {
         let mut out = [0.0; L];
         match &self.dense {
