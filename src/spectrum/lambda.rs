@@ -226,6 +226,7 @@ impl<const L: usize> SampledWavelengths<L> {
 
     /// `n` lanes by `strategy` from the sample's random number `u ∈ [0, 1)` (ignored by
     /// `Fixed`). Lanes `n..L` are padding with zero density. Requires `1 ≤ n ≤ L ≤ 64`.
+    #[inline]
     pub fn sample(n: usize, u: f64, strategy: WavelengthSampling) -> Self {
         debug_assert!(n >= 1 && n <= L && L <= 64);
         let p = strategy.pdf;
