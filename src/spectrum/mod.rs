@@ -325,6 +325,10 @@ impl<const L: usize> SampledSpectrum<L> {
     /// Copy the lanes selected by `mask` from `other` into `self`.
     #[inline]
     pub fn merge_lanes(&mut self, other: &Self, mask: u64) {
+        if mask & lane_mask(L) == lane_mask(L) {
+            *self = *other; // every lane: a plain copy, no mask to test
+            return;
+        }
         for i in 0..L {
             if mask & (1 << i) != 0 {
                 self.0[i] = other.0[i];
@@ -480,5 +484,9 @@ mod tests {
         let mut c = SampledSpectrum::zero();
         c.merge_lanes(&a, 0b100);
         assert_eq!(c.0, [0.0, 0.0, 3.0]);
+        c.merge_lanes(&b, 0b011);
+        assert_eq!(c.0, [2.0, 2.0, 3.0]);
+        c.merge_lanes(&a, u64::MAX);
+        assert_eq!(c.0, a.0);
     }
 }
