@@ -217,8 +217,11 @@ impl Spectrum {
         }
     }
 
-    /// `sample` in spectral mode for a spectrum that is not a constant.
-    #[inline(always)]
+    /// `sample` in spectral mode for a spectrum that is not a constant. Not forced inline:
+    /// inlined at every lookup it saves 3.5 M of 454 M instructions (whitted1980, 160×120)
+    /// but the larger trace code takes 2.6 times the instruction-cache misses (cachegrind:
+    /// 1.26 M against 0.49 M), which cost more than the instructions saved.
+    #[inline]
     fn sample_spectral<const L: usize>(&self, wl: &SampledWavelengths<L>) -> SampledSpectrum<L> {
         let mut out = [0.0; L];
         match &self.dense {
