@@ -111,12 +111,7 @@ impl<const L: usize> SampledWavelengths<L> {
         // on x86-64, is a floor there.
         let x = (lambda_nm - LAMBDA_MIN_NM).clamp(0.0, LAMBDA_MAX_NM - LAMBDA_MIN_NM);
         let k = ((x as i32).max(0) as usize).min(DENSE_ROWS - 2);
-        let f = x - k as f64;
-        self.lambda_nm[i] = lambda_nm;
-        self.pdf[i] = pdf;
-        self.knot[i] = k as u16;
-        self.frac[i] = f;
-        self.imp[i] = (bound[k] + (bound[k + 1] - bound[k]) * f) * inv_pdf_n;
+        self.store_lane(i, lambda_nm, pdf, x, k, inv_pdf_n, bound);
     }
 
     /// `set_lane` for a wavelength known to lie in [360, 830] nm (not NaN): the same
@@ -133,6 +128,22 @@ impl<const L: usize> SampledWavelengths<L> {
         debug_assert!((LAMBDA_MIN_NM..=LAMBDA_MAX_NM).contains(&lambda_nm));
         let x = lambda_nm - LAMBDA_MIN_NM;
         let k = (x as i32 as usize).min(DENSE_ROWS - 2);
+        self.store_lane(i, lambda_nm, pdf, x, k, inv_pdf_n, bound);
+    }
+
+    /// The lane's fields from its offset x = λ − 360 nm and the row k below it.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn store_lane(
+        &mut self,
+        i: usize,
+        lambda_nm: f64,
+        pdf: f64,
+        x: f64,
+        k: usize,
+        inv_pdf_n: f64,
+        bound: &[f64; DENSE_ROWS],
+    ) {
         let f = x - k as f64;
         self.lambda_nm[i] = lambda_nm;
         self.pdf[i] = pdf;
