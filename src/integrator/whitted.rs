@@ -124,9 +124,13 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
 
     /// Index of the medium `media` is in, per lane.
     #[inline]
-    fn medium_ior<const L: usize>(&self, media: &MediumStack, wl: &SampledWavelengths<L>) -> SampledSpectrum<L> {
+    fn medium_ior<const L: usize>(
+        &self,
+        media: &MediumStack,
+        wl: &SampledWavelengths<L>,
+    ) -> (SampledSpectrum<L>, bool) {
         match media.top() {
-            None => SampledSpectrum::splat(1.0),
+            None => (SampledSpectrum::splat(1.0), false),
             Some(o) => self.ior_of(self.material_of(o), wl),
         }
     }
@@ -136,33 +140,41 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         &self.scene.materials[self.scene.objects[object as usize].material as usize]
     }
 
+    /// The material's index per lane, and whether it is dispersive (if not, every lane
+    /// holds the same value).
     #[inline]
-    fn ior_of<const L: usize>(&self, m: &Material, wl: &SampledWavelengths<L>) -> SampledSpectrum<L> {
+    fn ior_of<const L: usize>(&self, m: &Material, wl: &SampledWavelengths<L>) -> (SampledSpectrum<L>, bool) {
         if !m.ior.is_dispersive() {
-            return SampledSpectrum::splat(m.ior.n(wl.lambda_nm[0]));
+            return (SampledSpectrum::splat(m.ior.n(wl.lambda_nm[0])), false);
         }
         let mut n = [1.0; L];
         for (i, v) in n.iter_mut().enumerate() {
             *v = m.ior.n(wl.lambda_nm[i]);
         }
-        SampledSpectrum(n)
+        (SampledSpectrum(n), true)
     }
 
     /// The indices on the near (n1) and far (n2) side of the interface at `si`, per lane,
-    /// and the media stack on its far side: entering pushes the object, leaving removes it.
+    /// the media stack on its far side (entering pushes the object, leaving removes it),
+    /// and whether either side is dispersive (if not, every lane of n1 and of n2 holds the
+    /// same value).
     #[inline]
+    #[allow(clippy::type_complexity)]
     fn interface<const L: usize>(
         &self,
         si: &SurfaceInteraction,
         m: &Material,
         media: MediumStack,
         wl: &SampledWavelengths<L>,
-    ) -> (SampledSpectrum<L>, SampledSpectrum<L>, MediumStack) {
+    ) -> (SampledSpectrum<L>, SampledSpectrum<L>, MediumStack, bool) {
+        let (nm, dm) = self.ior_of(m, wl);
         if si.entering {
-            (self.medium_ior(&media, wl), self.ior_of(m, wl), media.entered(si.object))
+            let (no, d_o) = self.medium_ior(&media, wl);
+            (no, nm, media.entered(si.object), dm || d_o)
         } else {
             let inner = media.left(si.object);
-            (self.ior_of(m, wl), self.medium_ior(&inner, wl), inner)
+            let (ni, di) = self.medium_ior(&inner, wl);
+            (nm, ni, inner, dm || di)
         }
     }
 
@@ -257,7 +269,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
             }
             let n = if si.entering { si.n } else { -si.n };
             let cos_i = (-ray.dir.dot(n)).clamp(0.0, 1.0);
-            let (n1, n2, next) = self.interface(&si, m, media, wl);
+            let (n1, n2, next, _) = self.interface(&si, m, media, wl);
             let rt = m.transmit.sample(wl);
             for i in 0..L {
                 let f = fresnel::reflectance(m.fresnel, cos_i, n1[i], n2[i]).unwrap_or(0.0);
@@ -393,7 +405,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
 
         // Indices on both sides, per lane.
         let cos_i = (-ray.dir.normalize().dot(n)).clamp(0.0, 1.0);
-        let (n1, n2, media_t) = self.interface(si, m, media, wl);
+        let (n1, n2, media_t, dispersive) = self.interface(si, m, media, wl);
         let rs = m.reflect.sample(wl);
         let rt = if transparent { m.transmit.sample(wl) } else { SampledSpectrum::zero() };
         let d = ray.dir.normalize();
@@ -402,9 +414,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         // once and share the answer (`uniform`: one direction for every lane, and no
         // per-lane directions are kept).
         // Without dispersion on either side both indices are one value in every lane
-        // (`ior_of`), so lane 0 answers for all.
-        let other = if si.entering { media.top() } else { media_t.top() };
-        let dispersive = m.ior.is_dispersive() || other.is_some_and(|o| self.material_of(o).ior.is_dispersive());
+        // (`interface`), so lane 0 answers for all.
         let uniform = if dispersive {
             (0..L).all(|i| n1[i] == n1[0] && n2[i] == n2[0])
         } else {

@@ -119,10 +119,16 @@ fn visible_cells() -> &'static [Cell; VISIBLE_CELLS] {
 /// F⁻¹(u) of the visible table at `u ∈ [0, 1]`, and its cell.
 #[inline(always)]
 fn visible_at(cells: &[Cell; VISIBLE_CELLS], u: f64) -> (f64, &Cell) {
-    // x ∈ [0, C] (NaN → 0 by the cast); the cast to i32, cheaper than to usize on x86-64,
-    // is a floor there.
-    let x = (u * VISIBLE_CELLS as f64).clamp(0.0, VISIBLE_CELLS as f64);
-    let j = ((x as i32).max(0) as usize).min(VISIBLE_CELLS - 1);
+    // x ∈ [0, C], or NaN (cell 0).
+    visible_at_cell_position(cells, (u * VISIBLE_CELLS as f64).clamp(0.0, VISIBLE_CELLS as f64))
+}
+
+/// F⁻¹ of the visible table at the cell position `x = C·u ∈ [0, C]` (or NaN, which the
+/// cast takes to cell 0), and its cell: the cast is a floor there, and only its top needs
+/// a clamp. The table's λ lies in [360, 830] nm.
+#[inline(always)]
+fn visible_at_cell_position(cells: &[Cell; VISIBLE_CELLS], x: f64) -> (f64, &Cell) {
+    let j = (x as i32 as usize).min(VISIBLE_CELLS - 1);
     let c = &cells[j];
     ((c.lambda0 + (x - j as f64) * c.width).min(LAMBDA_MAX_NM), c)
 }
@@ -211,12 +217,9 @@ impl<const L: usize> SampledWavelengths<L> {
                 // The table is fetched once for all lanes.
                 let cells = visible_cells();
                 for i in 0..n {
-                    // x ∈ [0, C]: the cast is a floor, and only its top needs a clamp.
+                    // (i + u)/n ∈ [0, 1] already: no clamp.
                     let x = (i as f64 + u) * inv_n * VISIBLE_CELLS as f64;
-                    let j = (x as i32 as usize).min(VISIBLE_CELLS - 1);
-                    let c = &cells[j];
-                    // The table's λ lies in [360, 830] nm.
-                    let l = (c.lambda0 + (x - j as f64) * c.width).min(LAMBDA_MAX_NM);
+                    let (l, c) = visible_at_cell_position(cells, x);
                     wl.set_lane_in_range(i, l, c.pdf, c.inv_pdf * inv_n, bound);
                 }
             }

@@ -70,6 +70,38 @@ fn finish(out: Roots, p: &Poly) -> Roots {
     out
 }
 
+/// The monic cubic x³ + b x² + c x + d shifted by x = y − s to y³ + p y + q, kept as what
+/// the closed forms use: s, h = q/2, t = p/3 and the discriminant h² + t³.
+struct Depressed {
+    s: f64,
+    h: f64,
+    t: f64,
+    disc: f64,
+}
+
+fn depressed(b: f64, c: f64, d: f64) -> Depressed {
+    let s = b / 3.0;
+    let p = c - 3.0 * s * s;
+    let q = d - s * (c - 2.0 * s * s);
+    let (h, t) = (0.5 * q, p / 3.0);
+    Depressed { s, h, t, disc: h * h + t * t * t }
+}
+
+/// Cardano for a positive discriminant: the one real root is u + v (in y), uv = −t; u is
+/// the cube root without cancellation.
+fn cardano(h: f64, t: f64, disc: f64) -> (f64, f64) {
+    let big = (h.abs() + disc.sqrt()).cbrt();
+    let u = if h > 0.0 { -big } else { big };
+    (u, -t / u)
+}
+
+/// Viète for three real roots (t < 0): y = 2ρ cos(φ − 2πk/3), with ρ = √−t and
+/// cos 3φ = −h/ρ³; returns (ρ, φ).
+fn viete(h: f64, t: f64) -> (f64, f64) {
+    let rho = (-t).sqrt();
+    (rho, (-h / (rho * rho * rho)).clamp(-1.0, 1.0).acos() / 3.0)
+}
+
 /// Real roots of a x³ + b x² + c x + d (a quadratic or linear equation if a = 0).
 pub fn cubic(a: f64, b: f64, c: f64, d: f64) -> Roots {
     let orig = Poly::new(&[d, c, b, a]);
@@ -84,17 +116,9 @@ pub fn cubic(a: f64, b: f64, c: f64, d: f64) -> Roots {
         push_quadratic(&mut out, 1.0, b, c, 0.0, &orig);
         return finish(out, &orig);
     }
-    // x = y − s gives y³ + p y + q.
-    let s = b / 3.0;
-    let p = c - 3.0 * s * s;
-    let q = d - s * (c - 2.0 * s * s);
-    let (h, t) = (0.5 * q, p / 3.0);
-    let disc = h * h + t * t * t;
+    let Depressed { s, h, t, disc } = depressed(b, c, d);
     if disc > 0.0 {
-        // One real root u + v with uv = −t; u is the cube root without cancellation.
-        let big = (h.abs() + disc.sqrt()).cbrt();
-        let u = if h > 0.0 { -big } else { big };
-        let v = -t / u;
+        let (u, v) = cardano(h, t, disc);
         out.push(u + v - s);
         // The complex pair −(u+v)/2 ± i(√3/2)(u − v) may be a double root split by
         // rounding of the discriminant.
@@ -107,9 +131,7 @@ pub fn cubic(a: f64, b: f64, c: f64, d: f64) -> Roots {
             out.push(-s);
         }
     } else {
-        // Three real roots: y = 2ρ cos(φ/3 − 2πk/3), cos φ = −h/ρ³ (Viète).
-        let rho = (-t).sqrt();
-        let phi = (-h / (rho * rho * rho)).clamp(-1.0, 1.0).acos() / 3.0;
+        let (rho, phi) = viete(h, t);
         for k in 0..3 {
             let ang = phi - std::f64::consts::TAU * k as f64 / 3.0;
             out.push(2.0 * rho * ang.cos() - s);
@@ -129,15 +151,9 @@ fn largest_resolvent_root(b: f64, c: f64, d: f64) -> f64 {
     if d == 0.0 {
         return full(); // −q² underflowed: the cubic's own case of a root at 0
     }
-    let s = b / 3.0;
-    let p = c - 3.0 * s * s;
-    let q = d - s * (c - 2.0 * s * s);
-    let (h, t) = (0.5 * q, p / 3.0);
-    let disc = h * h + t * t * t;
+    let Depressed { s, h, t, disc } = depressed(b, c, d);
     let x0 = if disc > 0.0 {
-        let big = (h.abs() + disc.sqrt()).cbrt();
-        let u = if h > 0.0 { -big } else { big };
-        let v = -t / u;
+        let (u, v) = cardano(h, t, disc);
         if (u - v).abs() <= NEAR_DOUBLE_REL * (u.abs() + v.abs()) {
             return full();
         }
@@ -146,8 +162,7 @@ fn largest_resolvent_root(b: f64, c: f64, d: f64) -> f64 {
         -s
     } else {
         // Viète's k = 0 root: cos(φ/3) with φ/3 ∈ [0, π/3] is the largest of the three.
-        let rho = (-t).sqrt();
-        let phi = (-h / (rho * rho * rho)).clamp(-1.0, 1.0).acos() / 3.0;
+        let (rho, phi) = viete(h, t);
         2.0 * rho * phi.cos() - s
     };
     let orig = Poly::new(&[d, c, b, 1.0]);
