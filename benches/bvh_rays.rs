@@ -17,6 +17,7 @@
 //!
 //! ```text
 //! cargo bench --bench bvh_rays -- [--nphi 1000] [--reps 3] [--threads 1,2] [--dump rays.bin]
+//!                                   [--sets primary,incoh_in,incoh_box,occl_in]
 //! ```
 //! Output: one line per (threads, set) with the median Mrays/s of `reps` runs after a
 //! warm-up, and the hit count and Σt as a check that both programs see the same hits.
@@ -165,6 +166,12 @@ fn main() {
     let get = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).cloned();
     let nphi: usize = get("--nphi").map_or(1000, |s| s.parse().expect("--nphi: an integer"));
     let reps: usize = get("--reps").map_or(3, |s| s.parse().expect("--reps: an integer"));
+    if reps == 0 {
+        eprintln!("bvh_rays: --reps must be at least 1 (the timed passes after the warm-up)");
+        std::process::exit(2);
+    }
+    // Which ray sets to run (all by default), e.g. `--sets primary` under a profiler.
+    let only: Option<Vec<String>> = get("--sets").map(|s| s.split(',').map(str::to_owned).collect());
     let threads: Vec<usize> = get("--threads")
         .unwrap_or_else(|| "1,2".into())
         .split(',')
@@ -195,6 +202,9 @@ fn main() {
     for &nt in &threads {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(nt).build().expect("thread pool");
         for (name, rs, occ) in &sets {
+            if only.as_ref().is_some_and(|o| !o.iter().any(|n| n == name)) {
+                continue;
+            }
             let mut v = Vec::new();
             let mut check = (0, 0.0);
             for rep in 0..=reps {

@@ -29,6 +29,57 @@ impl AaBox {
     /// Nearest hit; `prim` is the face: axis·2 + (1 if the max side).
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f64) -> Option<Hit> {
+        let (o, d, lo, hi) = (ray.origin.to_array(), ray.dir.to_array(), self.min.to_array(), self.max.to_array());
+        let inv = [1.0 / d[0], 1.0 / d[1], 1.0 / d[2]];
+        if inv.iter().any(|v| v.is_infinite()) {
+            return self.intersect_slabs(ray, t_max);
+        }
+        // `intersect_slabs` with no slab parallel, written out axis by axis so the three
+        // slabs compile to straight-line code (the loop kept its axis in memory and
+        // branched per axis): the same operations in the same order, so the same bits.
+        let slab = |a: usize| {
+            let ta = (lo[a] - o[a]) * inv[a];
+            let tb = (hi[a] - o[a]) * inv[a];
+            let a = a as u32;
+            if ta <= tb {
+                (ta, tb, 2 * a, 2 * a + 1)
+            } else {
+                (tb, ta, 2 * a + 1, 2 * a)
+            }
+        };
+        let (mut t0, mut t1, mut f0, mut f1) = (f64::NEG_INFINITY, f64::INFINITY, 0u32, 0u32);
+        for (near, far, fn_, ff) in [slab(0), slab(1), slab(2)] {
+            if near > t0 {
+                t0 = near;
+                f0 = fn_;
+            }
+            if far < t1 {
+                t1 = far;
+                f1 = ff;
+            }
+        }
+        Self::nearer_face(t0, t1, f0, f1, t_max)
+    }
+
+    /// The hit of the slab interval [t0, t1] entered by face f0 and left by f1: the entry
+    /// when it lies in (T_HIT_MIN, t_max), else the exit (from inside).
+    #[inline(always)]
+    fn nearer_face(t0: f64, t1: f64, f0: u32, f1: u32, t_max: f64) -> Option<Hit> {
+        if t0 > t1 {
+            return None;
+        }
+        if t0 > T_HIT_MIN && t0 < t_max {
+            Some(Hit { t: t0, uv: [0.0; 2], prim: f0 })
+        } else if t1 > T_HIT_MIN && t1 < t_max {
+            Some(Hit { t: t1, uv: [0.0; 2], prim: f1 })
+        } else {
+            None
+        }
+    }
+
+    /// `intersect` slab by slab, for rays parallel to a slab (1/d infinite on some axis).
+    #[inline(never)]
+    fn intersect_slabs(&self, ray: &Ray, t_max: f64) -> Option<Hit> {
         let mut t0 = f64::NEG_INFINITY;
         let mut t1 = f64::INFINITY;
         let (mut f0, mut f1) = (0u32, 0u32);
@@ -59,16 +110,7 @@ impl AaBox {
                 f1 = ff;
             }
         }
-        if t0 > t1 {
-            return None;
-        }
-        if t0 > T_HIT_MIN && t0 < t_max {
-            Some(Hit { t: t0, uv: [0.0; 2], prim: f0 })
-        } else if t1 > T_HIT_MIN && t1 < t_max {
-            Some(Hit { t: t1, uv: [0.0; 2], prim: f1 })
-        } else {
-            None
-        }
+        Self::nearer_face(t0, t1, f0, f1, t_max)
     }
 
     /// Surface record: the face's outward normal, uv across the face.
@@ -100,6 +142,41 @@ mod tests {
 
     fn unit() -> AaBox {
         AaBox { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) }
+    }
+
+    #[test]
+    fn straight_line_slabs_match_the_slab_loop_bit_for_bit() {
+        // Random boxes and rays from inside, outside and on the faces, aimed at corners and
+        // edges (ties between slabs) as well as anywhere, with finite and short t_max: the
+        // unrolled test must give the loop's hit, face and distance exactly.
+        let mut rng = testing::Rng(0xB0C5);
+        let mut hits = 0;
+        for k in 0..100_000 {
+            let p = |rng: &mut testing::Rng| Vec3::new(rng.next(), rng.next(), rng.next()) * 4.0 - Vec3::splat(2.0);
+            let (a, c) = (p(&mut rng), p(&mut rng));
+            let b = AaBox { min: a.min(c), max: a.max(c) };
+            let corner = Vec3::new(
+                if rng.next() < 0.5 { b.min.x } else { b.max.x },
+                if rng.next() < 0.5 { b.min.y } else { b.max.y },
+                if rng.next() < 0.5 { b.min.z } else { b.max.z },
+            );
+            let o = match k % 3 {
+                0 => p(&mut rng) * 2.0,
+                1 => b.min + (b.max - b.min) * Vec3::new(rng.next(), rng.next(), rng.next()),
+                _ => Vec3::new(b.min.x, rng.next(), rng.next()),
+            };
+            let target = if k % 4 == 0 { corner } else { p(&mut rng) };
+            if target == o {
+                continue;
+            }
+            let ray = Ray::new(o, target - o);
+            let t_max = if k % 5 == 0 { rng.next() * 3.0 } else { f64::INFINITY };
+            let got = b.intersect(&ray, t_max);
+            assert_eq!(got, b.intersect_slabs(&ray, t_max), "{b:?} {ray:?}");
+            assert_eq!(got.map(|h| h.t.to_bits()), b.intersect_slabs(&ray, t_max).map(|h| h.t.to_bits()));
+            hits += got.is_some() as usize;
+        }
+        assert!(hits > 30_000 && hits < 90_000, "hits {hits}");
     }
 
     #[test]

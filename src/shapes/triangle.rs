@@ -78,7 +78,10 @@ impl TriangleAlgorithm {
 #[derive(Clone, Copy, Debug)]
 pub struct ShearedRay {
     origin: Vec3,
-    k: [usize; 3],
+    /// The permutation (kx, ky, kz) as 2·kz + (1 if kx and ky are swapped): the test is
+    /// compiled once per permutation (`watertight_in`), so each vertex is permuted by
+    /// register moves instead of a store and three indexed loads.
+    perm: u8,
     s: [f64; 3],
 }
 
@@ -93,22 +96,22 @@ impl ShearedRay {
         let mut ky = (kx + 1) % 3;
         // An array: a `DVec3` indexed at run time is a chain of branches per read.
         let d = d.to_array();
-        if d[kz] < 0.0 {
+        let swapped = d[kz] < 0.0;
+        if swapped {
             // Keep the winding, so the sign of det still tells front from back.
             std::mem::swap(&mut kx, &mut ky);
         }
         let sz = 1.0 / d[kz];
-        ShearedRay { origin: ray.origin, k: [kx, ky, kz], s: [d[kx] * sz, d[ky] * sz, sz] }
+        let perm = (2 * kz + swapped as usize) as u8;
+        ShearedRay { origin: ray.origin, perm, s: [d[kx] * sz, d[ky] * sz, sz] }
     }
 
-    /// Vertex in the sheared frame: (x, y) and the unscaled z (scaled by `s[2]` later).
-    #[inline]
-    fn shear(&self, v: Vec3) -> (f64, f64, f64) {
-        // Picked from an array (`min(2)` spares the bounds check: every k is below 3):
-        // `DVec3`'s index is a match, which compiles to a chain of branches per pick.
+    /// Vertex in the sheared frame of the permutation (KX, KY, KZ): (x, y) and the
+    /// unscaled z (scaled by `s[2]` later).
+    #[inline(always)]
+    fn shear<const KX: usize, const KY: usize, const KZ: usize>(&self, v: Vec3) -> (f64, f64, f64) {
         let a = (v - self.origin).to_array();
-        let [kx, ky, kz] = self.k.map(|k| k.min(2));
-        (a[kx] - self.s[0] * a[kz], a[ky] - self.s[1] * a[kz], a[kz])
+        (a[KX] - self.s[0] * a[KZ], a[KY] - self.s[1] * a[KZ], a[KZ])
     }
 }
 
@@ -235,12 +238,36 @@ pub fn segura_feito_occluded(ray: &Ray, v: &[Vec3; 3], t_max: f64) -> bool {
 /// Woop-Benthin-Wald watertight test with the ray's shear precomputed.
 #[inline]
 pub fn watertight(sr: &ShearedRay, v: &[Vec3; 3], t_max: f64) -> Option<(f64, [f64; 2])> {
-    let (ax, ay, az) = sr.shear(v[0]);
-    let (bx, by, bz) = sr.shear(v[1]);
-    let (cx, cy, cz) = sr.shear(v[2]);
-    // Edge functions: twice the signed areas of (O, B, C), (O, C, A), (O, A, B).
+    // (kx, ky, kz) by `ShearedRay::perm`: kz = perm / 2, kx and ky follow it cyclically,
+    // swapped when perm is odd.
+    match sr.perm {
+        0 => watertight_in::<1, 2, 0>(sr, v, t_max),
+        1 => watertight_in::<2, 1, 0>(sr, v, t_max),
+        2 => watertight_in::<2, 0, 1>(sr, v, t_max),
+        3 => watertight_in::<0, 2, 1>(sr, v, t_max),
+        4 => watertight_in::<0, 1, 2>(sr, v, t_max),
+        _ => watertight_in::<1, 0, 2>(sr, v, t_max),
+    }
+}
+
+/// `watertight` for the permutation (KX, KY, KZ).
+#[inline(always)]
+fn watertight_in<const KX: usize, const KY: usize, const KZ: usize>(
+    sr: &ShearedRay,
+    v: &[Vec3; 3],
+    t_max: f64,
+) -> Option<(f64, [f64; 2])> {
+    let (ax, ay, az) = sr.shear::<KX, KY, KZ>(v[0]);
+    let (bx, by, bz) = sr.shear::<KX, KY, KZ>(v[1]);
+    let (cx, cy, cz) = sr.shear::<KX, KY, KZ>(v[2]);
+    // Edge functions: twice the signed areas of (O, B, C), (O, C, A), (O, A, B). The ray
+    // misses when two of them have strictly opposite signs, so a pair that already does
+    // decides without the third (the full test below would reject it the same way).
     let u = diff_of_products(cx, by, cy, bx);
     let w = diff_of_products(ax, cy, ay, cx);
+    if (u < 0.0 && w > 0.0) || (u > 0.0 && w < 0.0) {
+        return None;
+    }
     let x = diff_of_products(bx, ay, by, ax);
     if (u < 0.0 || w < 0.0 || x < 0.0) && (u > 0.0 || w > 0.0 || x > 0.0) {
         return None;
@@ -363,6 +390,74 @@ mod tests {
     use crate::shapes::Shape;
 
     const INF: f64 = f64::INFINITY;
+
+    /// The watertight test as it was written before the per-permutation copies: the
+    /// permutation picked at run time from an array, and all three edge functions computed
+    /// before the sign test.
+    fn watertight_reference(ray: &Ray, v: &[Vec3; 3], t_max: f64) -> Option<(f64, [f64; 2])> {
+        let d = ray.dir.to_array();
+        let kz = crate::math::max_axis(ray.dir).min(2);
+        let (mut kx, mut ky) = ((kz + 1) % 3, (kz + 2) % 3);
+        if d[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        let sz = 1.0 / d[kz];
+        let (sx, sy) = (d[kx] * sz, d[ky] * sz);
+        let shear = |p: Vec3| {
+            let a = (p - ray.origin).to_array();
+            (a[kx] - sx * a[kz], a[ky] - sy * a[kz], a[kz])
+        };
+        let ((ax, ay, az), (bx, by, bz), (cx, cy, cz)) = (shear(v[0]), shear(v[1]), shear(v[2]));
+        let u = diff_of_products(cx, by, cy, bx);
+        let w = diff_of_products(ax, cy, ay, cx);
+        let x = diff_of_products(bx, ay, by, ax);
+        if (u < 0.0 || w < 0.0 || x < 0.0) && (u > 0.0 || w > 0.0 || x > 0.0) {
+            return None;
+        }
+        let det = u + w + x;
+        if det == 0.0 {
+            return None;
+        }
+        let inv = 1.0 / det;
+        let t = sz * (u * az + w * bz + x * cz) * inv;
+        (t > T_HIT_MIN && t < t_max).then_some((t, [w * inv, x * inv]))
+    }
+
+    #[test]
+    fn watertight_matches_its_runtime_permuted_reference_bit_for_bit() {
+        // Random triangles and rays aimed at them (hits, edges, misses), with the dominant
+        // axis and its sign spread over all six permutations; also rays aimed exactly at
+        // vertices and edge midpoints, where the early exit on two edge functions meets
+        // the zero cases.
+        let mut rng = Rng(0x7E57);
+        let mut seen = [0usize; 6];
+        let mut hits = 0;
+        for k in 0..60_000 {
+            let p = |rng: &mut Rng| Vec3::new(rng.next(), rng.next(), rng.next()) * 4.0 - Vec3::splat(2.0);
+            let v = [p(&mut rng), p(&mut rng), p(&mut rng)];
+            let o = p(&mut rng) * 3.0;
+            let (a, b) = (rng.next(), rng.next());
+            let target = match k % 4 {
+                0 => v[k % 3],
+                1 => (v[0] + v[1]) * 0.5,
+                _ => v[0] + (v[1] - v[0]) * a * 1.2 + (v[2] - v[0]) * b * 1.2,
+            };
+            if target == o {
+                continue;
+            }
+            let ray = Ray::new(o, target - o);
+            let sr = ShearedRay::new(&ray);
+            seen[sr.perm as usize] += 1;
+            let t_max = if k % 5 == 0 { 1.0 + rng.next() } else { INF };
+            let got = watertight(&sr, &v, t_max);
+            let want = watertight_reference(&ray, &v, t_max);
+            hits += got.is_some() as usize;
+            let bits = |r: Option<(f64, [f64; 2])>| r.map(|(t, [u, w])| [t.to_bits(), u.to_bits(), w.to_bits()]);
+            assert_eq!(bits(got), bits(want), "ray {ray:?} triangle {v:?}");
+        }
+        assert!(seen.iter().all(|&n| n > 5000), "permutations {seen:?}");
+        assert!(hits > 10_000 && hits < 50_000, "hits {hits}");
+    }
 
     fn tri() -> [Vec3; 3] {
         [Vec3::new(0.0, 0.0, 2.0), Vec3::new(1.0, 0.0, 2.0), Vec3::new(0.0, 1.0, 2.0)]
