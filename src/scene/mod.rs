@@ -15,6 +15,11 @@ use crate::math::{fp, Ray, Transform, Vec3};
 use crate::shapes::{Hit, Shape};
 use crate::spectrum::Spectrum;
 
+/// The SAH's cost of visiting a node of the scene's tree, relative to one object test (the
+/// meshes' trees use 1, measured for triangles). Objects cost more than triangles (a
+/// quartic, a march, a transform and a walk of their own), so splitting pays sooner.
+pub const SCENE_BVH_TRAVERSAL_COST: f64 = 0.25;
+
 /// Which light transport mode to render in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum RenderMode {
@@ -217,7 +222,7 @@ impl Scene {
     pub fn build_accel(&mut self) {
         let start = std::time::Instant::now();
         let bounds: Vec<Aabb> = (0..self.objects.len()).map(|i| self.object_bounds(i)).collect();
-        self.bvh = Bvh::build(&bounds);
+        self.bvh = Bvh::build_with_traversal_cost(&bounds, SCENE_BVH_TRAVERSAL_COST);
         self.top_build_time = start.elapsed();
     }
 

@@ -16,7 +16,7 @@ use crate::math::Vec3;
 /// nodes against triangles costed 1). A wide node costs a whole box test per child and a
 /// sort, and its leaves' triangles sit in consecutive cache lines, so larger leaves pay:
 /// 1 gave the fastest walks on the 1 M-triangle benchmark mesh (`benches/bvh_rays.rs`).
-const TRAVERSAL_COST: f64 = 1.0;
+pub(super) const TRAVERSAL_COST: f64 = 1.0;
 /// Subtrees over fewer items than this are built on the calling thread (below it the cost
 /// of a rayon task outweighs the work).
 const PARALLEL_MIN_ITEMS: usize = 4096;
@@ -72,12 +72,12 @@ impl Subtree {
 /// The two halves of a large set are built into subtrees of their own in parallel (the top
 /// `PARALLEL_MAX_DEPTH` levels only, so the copies that join them stay few) and appended
 /// left then right, the order a sequential build writes them in.
-fn build_into(items: &mut [Item], depth: usize, out: &mut Subtree) -> u32 {
+fn build_into(items: &mut [Item], depth: usize, traversal_cost: f64, out: &mut Subtree) -> u32 {
     let bounds = items.iter().fold(Aabb::EMPTY, |b, it| b.union(&it.bounds));
     let index = out.nodes.len();
     out.nodes.push(BinNode { bounds: pad(bounds), left: 0, right: 0, offset: 0, count: 0 });
     let n = items.len();
-    let split = if n == 1 || depth + 1 >= STACK_SIZE { None } else { find_split(items, &bounds) };
+    let split = if n == 1 || depth + 1 >= STACK_SIZE { None } else { find_split(items, &bounds, traversal_cost) };
     let Some(mid) = split else {
         out.nodes[index].offset = out.prims.len() as u32;
         out.nodes[index].count = n as u32;
@@ -88,14 +88,14 @@ fn build_into(items: &mut [Item], depth: usize, out: &mut Subtree) -> u32 {
     let (l, r) = if n >= PARALLEL_MIN_ITEMS && depth < PARALLEL_MAX_DEPTH {
         let sub = |items: &mut [Item]| {
             let mut t = Subtree { nodes: Vec::with_capacity(2 * items.len()), prims: Vec::with_capacity(items.len()) };
-            build_into(items, depth + 1, &mut t);
+            build_into(items, depth + 1, traversal_cost, &mut t);
             t
         };
         let (l, r) = rayon::join(|| sub(left), || sub(right));
         (out.append(l), out.append(r))
     } else {
-        let l = build_into(left, depth + 1, out);
-        (l, build_into(right, depth + 1, out))
+        let l = build_into(left, depth + 1, traversal_cost, out);
+        (l, build_into(right, depth + 1, traversal_cost, out))
     };
     out.nodes[index].left = l;
     out.nodes[index].right = r;
@@ -103,9 +103,10 @@ fn build_into(items: &mut [Item], depth: usize, out: &mut Subtree) -> u32 {
 }
 
 /// The wide tree over `items` (not empty), into `bvh.nodes` and `bvh.prims`.
-pub(super) fn build(bvh: &mut Bvh, items: &mut [Item]) {
+/// `traversal_cost` is the cost of a node visit relative to one primitive test.
+pub(super) fn build(bvh: &mut Bvh, items: &mut [Item], traversal_cost: f64) {
     let mut tree = Subtree { nodes: Vec::with_capacity(2 * items.len()), prims: Vec::with_capacity(items.len()) };
-    build_into(items, 0, &mut tree);
+    build_into(items, 0, traversal_cost, &mut tree);
     bvh.bounds = Node::round_out(&tree.nodes[0].bounds);
     bvh.prims = tree.prims;
     bvh.nodes = Vec::with_capacity(tree.nodes.len() / 2 + 1);
@@ -156,7 +157,7 @@ fn pad(b: Aabb) -> Aabb {
 
 /// The best binned SAH split of `items`, partitioning them in place: `mid` with
 /// `items[..mid]` left, or `None` when a leaf is cheaper (or no split separates them).
-fn find_split(items: &mut [Item], node_bounds: &Aabb) -> Option<usize> {
+fn find_split(items: &mut [Item], node_bounds: &Aabb, traversal_cost: f64) -> Option<usize> {
     let n = items.len();
     let cb = items.iter().fold(Aabb::EMPTY, |b, it| b.grow(it.centroid));
     // Arrays: a `DVec3` indexed by a run-time axis is a chain of branches per read.
@@ -202,7 +203,7 @@ fn find_split(items: &mut [Item], node_bounds: &Aabb) -> Option<usize> {
     let (cost, axis, split_bin) = best?;
     let area = node_bounds.area();
     // Compare in units of one primitive test, as A·(C_trav + (A_L N_L + A_R N_R)/A).
-    let split_cost = TRAVERSAL_COST * area + cost;
+    let split_cost = traversal_cost * area + cost;
     let leaf_cost = n as f64 * area;
     if n <= MAX_LEAF_PRIMS && split_cost >= leaf_cost {
         return None;

@@ -353,6 +353,15 @@ impl Bvh {
     /// e.g. a degenerate triangle the caller wants skipped) are left out; those with
     /// infinite or NaN extents are tested on every query.
     pub fn build(bounds: &[Aabb]) -> Bvh {
+        Self::build_with_traversal_cost(bounds, build::TRAVERSAL_COST)
+    }
+
+    /// `build` with the SAH's cost of a node visit given relative to one primitive test
+    /// (`build` uses 1, measured for triangles). A scene's objects cost many box tests
+    /// each (a mesh instance is a transform and a walk of its own), so the scene's tree
+    /// takes a smaller one: leaves of one object, each culled by its own box in the
+    /// eight-wide node test before its test is paid.
+    pub fn build_with_traversal_cost(bounds: &[Aabb], traversal_cost: f64) -> Bvh {
         let mut unbounded = Vec::new();
         let mut items = Vec::with_capacity(bounds.len());
         for (i, b) in bounds.iter().enumerate() {
@@ -369,7 +378,7 @@ impl Bvh {
         }
         let mut bvh = Bvh { unbounded, ..Bvh::default() };
         if !items.is_empty() {
-            build::build(&mut bvh, &mut items);
+            build::build(&mut bvh, &mut items, traversal_cost);
         }
         bvh
     }

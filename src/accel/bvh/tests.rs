@@ -162,9 +162,18 @@ fn random_ray(rng: &mut Rng, boxes: &[Aabb], k: usize) -> (Ray, f64) {
 
 #[test]
 fn boxes_nearest_and_any_match_brute_force() {
-    let mut rng = Rng(5);
-    let boxes = random_boxes(&mut rng, 3000);
-    let bvh = Bvh::build(&boxes);
+    let boxes = random_boxes(&mut Rng(5), 3000);
+    let (tri, scene) =
+        (Bvh::build(&boxes), Bvh::build_with_traversal_cost(&boxes, crate::scene::SCENE_BVH_TRAVERSAL_COST));
+    // The scene's cheaper node visit splits more (smaller leaves, more nodes).
+    assert!(scene.node_count() > tri.node_count(), "{} vs {}", scene.node_count(), tri.node_count());
+    for bvh in [tri, scene] {
+        nearest_and_any_match_brute_force(&bvh, &boxes);
+    }
+}
+
+fn nearest_and_any_match_brute_force(bvh: &Bvh, boxes: &[Aabb]) {
+    let mut rng = Rng(6);
     assert_eq!(bvh.prim_count(), 3000);
     let (mut hits, mut visited) = (0, 0usize);
     for k in 0..20_000 {
