@@ -177,7 +177,7 @@ fn nearest_and_any_match_brute_force(bvh: &Bvh, boxes: &[Aabb]) {
     assert_eq!(bvh.prim_count(), 3000);
     let (mut hits, mut visited) = (0, 0usize);
     for k in 0..20_000 {
-        let (ray, t_max) = random_ray(&mut rng, &boxes, k);
+        let (ray, t_max) = random_ray(&mut rng, boxes, k);
         let brute = (0..boxes.len())
             .filter_map(|i| box_hit(&boxes[i], &ray, t_max).map(|t| (i as u32, t)))
             .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
