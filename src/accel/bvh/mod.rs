@@ -6,13 +6,15 @@
 //! hierarchies"; pbrt-v4 §7.3): at each node the primitives' centroids are binned into
 //! `SAH_BINS` bins along each axis; the split between bins that minimises
 //! C = C_trav + C_isect · (A_L·N_L + A_R·N_R) / A is taken when it beats the leaf cost
-//! C_isect · N (always when N > `MAX_LEAF_PRIMS`). The binary tree is then collapsed into
-//! nodes of up to `LANES` = 8 children (a node opens its largest interior child until it
-//! has eight), as Embree's BVH8 and Wald et al. 2008 ("Getting rid of packets") do. A node
-//! is 256 bytes: the eight child boxes in f32 as structure of arrays (min x of all, then
-//! max x, …), rounded outwards from the f64 boxes, and per child either a node index or a
-//! leaf's primitive range. Leaves stay in the binary tree's depth-first order, so the
-//! primitives of a leaf are a contiguous run of `prim_order()`.
+//! C_isect · N (always when N > `MAX_LEAF_PRIMS`); C_trav/C_isect is 1 for a mesh's
+//! triangles and `scene::SCENE_BVH_TRAVERSAL_COST` for a scene's objects. The binary tree
+//! is then collapsed into nodes of up to `LANES` = 8 children (a node opens its largest
+//! interior child until it has eight), as Embree's BVH8 and Wald et al. 2008 ("Getting
+//! rid of packets") do. A node is 256 bytes: the eight child boxes in f32 as structure of
+//! arrays (min x of all, then max x, …), rounded outwards from the f64 boxes, and per
+//! child either a node index or a leaf's primitive range. Leaves stay in the binary
+//! tree's depth-first order, so the primitives of a leaf are a contiguous run of
+//! `prim_order()`.
 //!
 //! Traversal tests a node's eight child boxes at once (the lane loops compile to SSE
 //! on x86_64), visits the hit children nearest first, and stacks the others with their
