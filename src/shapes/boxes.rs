@@ -37,52 +37,17 @@ impl AaBox {
         // `intersect_slabs` with no slab parallel, written out axis by axis so the three
         // slabs compile to straight-line code (the loop kept its axis in memory and
         // branched per axis): the same operations in the same order, so the same bits.
-        let slab = |a: usize| {
-            let ta = (lo[a] - o[a]) * inv[a];
-            let tb = (hi[a] - o[a]) * inv[a];
-            let a = a as u32;
-            if ta <= tb {
-                (ta, tb, 2 * a, 2 * a + 1)
-            } else {
-                (tb, ta, 2 * a + 1, 2 * a)
-            }
-        };
-        let (mut t0, mut t1, mut f0, mut f1) = (f64::NEG_INFINITY, f64::INFINITY, 0u32, 0u32);
-        for (near, far, fn_, ff) in [slab(0), slab(1), slab(2)] {
-            if near > t0 {
-                t0 = near;
-                f0 = fn_;
-            }
-            if far < t1 {
-                t1 = far;
-                f1 = ff;
-            }
+        let mut span = Span::ALL;
+        for a in [0, 1, 2] {
+            span.narrow(slab(lo[a], hi[a], o[a], inv[a], a as u32));
         }
-        Self::nearer_face(t0, t1, f0, f1, t_max)
-    }
-
-    /// The hit of the slab interval [t0, t1] entered by face f0 and left by f1: the entry
-    /// when it lies in (T_HIT_MIN, t_max), else the exit (from inside).
-    #[inline(always)]
-    fn nearer_face(t0: f64, t1: f64, f0: u32, f1: u32, t_max: f64) -> Option<Hit> {
-        if t0 > t1 {
-            return None;
-        }
-        if t0 > T_HIT_MIN && t0 < t_max {
-            Some(Hit { t: t0, uv: [0.0; 2], prim: f0 })
-        } else if t1 > T_HIT_MIN && t1 < t_max {
-            Some(Hit { t: t1, uv: [0.0; 2], prim: f1 })
-        } else {
-            None
-        }
+        span.hit(t_max)
     }
 
     /// `intersect` slab by slab, for rays parallel to a slab (1/d infinite on some axis).
     #[inline(never)]
     fn intersect_slabs(&self, ray: &Ray, t_max: f64) -> Option<Hit> {
-        let mut t0 = f64::NEG_INFINITY;
-        let mut t1 = f64::INFINITY;
-        let (mut f0, mut f1) = (0u32, 0u32);
+        let mut span = Span::ALL;
         // Arrays: a `DVec3` indexed by the loop's axis is a chain of branches per read.
         let (o, d, lo, hi) = (ray.origin.to_array(), ray.dir.to_array(), self.min.to_array(), self.max.to_array());
         for a in 0..3 {
@@ -94,23 +59,9 @@ impl AaBox {
                 }
                 continue;
             }
-            let ta = (lo[a] - o[a]) * inv;
-            let tb = (hi[a] - o[a]) * inv;
-            let (near, far, fn_, ff) = if ta <= tb {
-                (ta, tb, 2 * a as u32, 2 * a as u32 + 1)
-            } else {
-                (tb, ta, 2 * a as u32 + 1, 2 * a as u32)
-            };
-            if near > t0 {
-                t0 = near;
-                f0 = fn_;
-            }
-            if far < t1 {
-                t1 = far;
-                f1 = ff;
-            }
+            span.narrow(slab(lo[a], hi[a], o[a], inv, a as u32));
         }
-        Self::nearer_face(t0, t1, f0, f1, t_max)
+        span.hit(t_max)
     }
 
     /// Surface record: the face's outward normal, uv across the face.
@@ -132,6 +83,60 @@ impl AaBox {
     /// Bounds.
     pub fn bounds(&self) -> Aabb {
         Aabb::new(self.min, self.max)
+    }
+}
+
+/// Entry and exit distances of the slab [lo, hi] on axis `a` for an origin coordinate `o`
+/// and 1/d = `inv` (finite), with the faces they cross (axis·2 + 1 for the max side).
+#[inline(always)]
+fn slab(lo: f64, hi: f64, o: f64, inv: f64, a: u32) -> (f64, f64, u32, u32) {
+    let ta = (lo - o) * inv;
+    let tb = (hi - o) * inv;
+    if ta <= tb {
+        (ta, tb, 2 * a, 2 * a + 1)
+    } else {
+        (tb, ta, 2 * a + 1, 2 * a)
+    }
+}
+
+/// The ray's interval [t0, t1] inside the slabs met so far, entered by face f0 and left
+/// by f1.
+struct Span {
+    t0: f64,
+    t1: f64,
+    f0: u32,
+    f1: u32,
+}
+
+impl Span {
+    /// No slab yet: the whole line.
+    const ALL: Span = Span { t0: f64::NEG_INFINITY, t1: f64::INFINITY, f0: 0, f1: 0 };
+
+    /// The interval cut by one more slab `(near, far, near face, far face)`; on a tie the
+    /// earlier slab keeps its face.
+    #[inline(always)]
+    fn narrow(&mut self, (near, far, fn_, ff): (f64, f64, u32, u32)) {
+        if near > self.t0 {
+            (self.t0, self.f0) = (near, fn_);
+        }
+        if far < self.t1 {
+            (self.t1, self.f1) = (far, ff);
+        }
+    }
+
+    /// The hit: the entry when it lies in (T_HIT_MIN, t_max), else the exit (from inside).
+    #[inline(always)]
+    fn hit(&self, t_max: f64) -> Option<Hit> {
+        if self.t0 > self.t1 {
+            return None;
+        }
+        if self.t0 > T_HIT_MIN && self.t0 < t_max {
+            Some(Hit { t: self.t0, uv: [0.0; 2], prim: self.f0 })
+        } else if self.t1 > T_HIT_MIN && self.t1 < t_max {
+            Some(Hit { t: self.t1, uv: [0.0; 2], prim: self.f1 })
+        } else {
+            None
+        }
     }
 }
 
