@@ -361,8 +361,9 @@ impl Bvh {
     /// `build` with the SAH's cost of a node visit given relative to one primitive test
     /// (`build` uses 1, measured for triangles). A scene's objects cost many box tests
     /// each (a mesh instance is a transform and a walk of its own), so the scene's tree
-    /// takes a smaller one: leaves of one object, each culled by its own box in the
-    /// eight-wide node test before its test is paid.
+    /// takes a smaller one: the SAH splits sooner, so objects get leaves of their own
+    /// unless their boxes overlap heavily, each culled by its own box in the eight-wide
+    /// node test before its test is paid.
     pub fn build_with_traversal_cost(bounds: &[Aabb], traversal_cost: f64) -> Bvh {
         let mut unbounded = Vec::new();
         let mut items = Vec::with_capacity(bounds.len());
