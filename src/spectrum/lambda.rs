@@ -116,10 +116,11 @@ fn visible_cells() -> &'static [Cell; VISIBLE_CELLS] {
     })
 }
 
-/// F⁻¹(u) of the visible table at `u ∈ [0, 1]`, and its cell.
+/// F⁻¹(u) of the visible table at `u ∈ [0, 1]` (not NaN: callers map it to 0 first), and
+/// its cell.
 #[inline(always)]
 fn visible_at(cells: &[Cell; VISIBLE_CELLS], u: f64) -> (f64, &Cell) {
-    // x ∈ [0, C], or NaN (cell 0).
+    debug_assert!(!u.is_nan());
     visible_at_cell_position(cells, (u * VISIBLE_CELLS as f64).clamp(0.0, VISIBLE_CELLS as f64))
 }
 
@@ -183,7 +184,9 @@ impl LambdaPdf {
     /// F⁻¹(u) and 1/p there.
     #[inline]
     fn sample_with_inverse_pdf(self, u: f64) -> (f64, f64) {
-        let u = u.clamp(0.0, 1.0);
+        // u in [0, 1], NaN taken to 0 (`clamp` would keep it, and give λ = NaN, or 830 nm
+        // with cell 0's density).
+        let u = if u > 0.0 { u.min(1.0) } else { 0.0 };
         match self {
             LambdaPdf::Uniform => (LAMBDA_MIN_NM + u * RANGE_NM, RANGE_NM),
             LambdaPdf::Visible => {
@@ -284,6 +287,31 @@ mod tests {
             let tol = VISIBLE_PDF_B_PER_NM.powi(2) * c.width * c.width / 6.0 + 1e-12;
             assert!(c.width < 4.4 && (got - want).abs() < tol * want, "{j}: {got} {want}");
             assert_eq!(visible_cell_of(mid), j);
+        }
+    }
+
+    #[test]
+    fn inverse_cdf_takes_nan_and_out_of_range_u_to_the_ends() {
+        // NaN (from a broken sampler) is 0, so λ is 360 nm and the density is the one at
+        // 360 nm; u below 0 or above 1 is clamped. Before, NaN gave λ = NaN (uniform) or
+        // 830 nm with the density of the 360 nm cell (visible).
+        for p in [LambdaPdf::Uniform, LambdaPdf::Visible] {
+            for (u, want) in
+                [(f64::NAN, LAMBDA_MIN_NM), (-0.5, LAMBDA_MIN_NM), (-0.0, LAMBDA_MIN_NM), (1.5, LAMBDA_MAX_NM)]
+            {
+                let (l, inv_pdf) = p.sample_with_inverse_pdf(u);
+                assert_eq!(l, want, "{p:?} at u = {u}");
+                // The density is the reciprocal of 1/p (two roundings: x·(1/x) is within
+                // two ulps of 1).
+                let one = inv_pdf * p.pdf(l);
+                assert!((one - 1.0).abs() <= 2.0 * f64::EPSILON, "{p:?} at u = {u}: 1/p {inv_pdf}, p {}", p.pdf(l));
+            }
+        }
+        // The hero placement draws its first lane by `sample`: a NaN offset gives the
+        // packet of offset 0.
+        for pdf in [LambdaPdf::Uniform, LambdaPdf::Visible] {
+            let s = WavelengthSampling { placement: Placement::Hero, pdf };
+            assert_eq!(SampledWavelengths::<8>::sample(8, f64::NAN, s), SampledWavelengths::<8>::sample(8, 0.0, s));
         }
     }
 
