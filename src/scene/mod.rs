@@ -20,6 +20,16 @@ use crate::spectrum::Spectrum;
 /// quartic, a march, a transform and a walk of their own), so splitting pays sooner.
 pub const SCENE_BVH_TRAVERSAL_COST: f64 = 0.25;
 
+/// Scenes of at most this many objects, every one of them a shape whose test rejects a
+/// miss in a few dozen instructions (`culls_cheaply`), test all their objects in order
+/// instead of walking the BVH: the walk's set-up and one eight-wide node test cost more
+/// than a sphere's or a box's whole test. Callgrind, RGB at 160×120, linear against the
+/// BVH: 0.86 of the instructions for `whitted1980.toml` (a plane and two spheres), 0.95 for
+/// the peers' Scene A (plane, sphere, box), 0.93 for `newton_prism.toml` (mesh, box); but
+/// 1.57 for `polygons.toml` and 1.15 for `tori.toml`, whose shapes the node test culls
+/// more cheaply than their own tests do, and more objects make a walk pay.
+pub const SCENE_LINEAR_MAX_OBJECTS: usize = 4;
+
 /// Which light transport mode to render in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum RenderMode {
@@ -167,6 +177,21 @@ impl Stats {
     }
 }
 
+/// Whether a miss of `shape` costs its test a few dozen instructions (or one node test of
+/// the shape's own tree, for a mesh), so that a small scene of such shapes is cheaper
+/// tested in order than walked (`SCENE_LINEAR_MAX_OBJECTS`).
+fn culls_cheaply(shape: &Shape) -> bool {
+    matches!(
+        shape,
+        Shape::Sphere(_)
+            | Shape::Plane(_)
+            | Shape::Triangle(_)
+            | Shape::Box(_)
+            | Shape::Mesh(_)
+            | Shape::MeshTriangle(_)
+    )
+}
+
 /// A scene ready to render.
 #[derive(Clone, Debug)]
 pub struct Scene {
@@ -222,7 +247,12 @@ impl Scene {
     pub fn build_accel(&mut self) {
         let start = std::time::Instant::now();
         let bounds: Vec<Aabb> = (0..self.objects.len()).map(|i| self.object_bounds(i)).collect();
-        self.bvh = Bvh::build_with_traversal_cost(&bounds, SCENE_BVH_TRAVERSAL_COST);
+        let linear = bounds.len() <= SCENE_LINEAR_MAX_OBJECTS && self.objects.iter().all(|o| culls_cheaply(&o.shape));
+        self.bvh = if linear {
+            Bvh::linear(bounds.len())
+        } else {
+            Bvh::build_with_traversal_cost(&bounds, SCENE_BVH_TRAVERSAL_COST)
+        };
         self.top_build_time = start.elapsed();
     }
 
@@ -242,6 +272,20 @@ impl Scene {
     /// The nearest hit with `t < t_max`.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f64, stats: &mut Stats) -> Option<SceneHit> {
+        if self.bvh.is_flat() {
+            // No nodes: the objects are tested in order (`SCENE_LINEAR_MAX_OBJECTS`), the
+            // nearest kept, the first of equal distances, as the walk's leaves keep it.
+            let (mut best, mut t_max) = (None, t_max);
+            let prims = self.bvh.always_tested();
+            for &i in prims {
+                if let Some(hit) = self.intersect_object(i as usize, ray, t_max) {
+                    t_max = hit.t;
+                    best = Some(SceneHit { hit, object: i });
+                }
+            }
+            stats.tests += prims.len() as u64;
+            return best;
+        }
         let mut tests = 0u64;
         let r = self.bvh.traverse_nearest(ray, t_max, |prim, t| {
             tests += 1;
@@ -341,5 +385,71 @@ impl Scene {
             entering: ray.dir.dot(n) < 0.0,
             p_err,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::Rng;
+    use std::path::Path;
+
+    fn load(objects: &str) -> Scene {
+        let text = format!("[camera]\neye = [0, 1, 6]\nlook_at = [0, 0, 0]\n{objects}");
+        crate::loader::load_str(&text, "t.toml", Path::new(".")).unwrap()
+    }
+
+    const SPHERE: &str = "[[object]]\nshape = \"sphere\"\ncenter = [0, 0.5, 0]\nradius = 0.5\n";
+
+    #[test]
+    fn small_scenes_of_cheap_shapes_are_tested_in_order_with_the_walks_answers() {
+        // A plane, two overlapping spheres (so some rays meet both) and a rotated box: the
+        // linear hierarchy, against the BVH over the same objects. Every nearest hit is
+        // the same object at the same distance, bit for bit, and every occlusion answer
+        // agrees, including rays that start inside the objects and segments that stop
+        // short of them.
+        let cheap = load(&format!(
+            "[[object]]\nshape = \"plane\"\nnormal = [0, 1, 0]\noffset = 0\n{SPHERE}\
+             [[object]]\nshape = \"sphere\"\ncenter = [0.4, 0.6, 0.1]\nradius = 0.45\n\
+             [[object]]\nshape = \"box\"\nmin = [-1.5, 0, -0.5]\nmax = [-0.7, 1, 0.5]\n\
+             transform = [{{ rotate = [0, 1, 0, 30] }}]\n"
+        ));
+        assert!(cheap.bvh.is_flat() && cheap.bvh.always_tested() == [0, 1, 2, 3]);
+        let mut walked = cheap.clone();
+        let bounds: Vec<Aabb> = (0..walked.objects.len()).map(|i| walked.object_bounds(i)).collect();
+        walked.bvh = Bvh::build_with_traversal_cost(&bounds, SCENE_BVH_TRAVERSAL_COST);
+        assert!(!walked.bvh.is_flat());
+        let mut rng = Rng::for_pixel(7, 0);
+        let mut next = move || rng.next_f64();
+        let (mut stats, mut hits, mut blocked) = (Stats::default(), [0usize; 4], 0);
+        for k in 0..40_000 {
+            let p = |next: &mut dyn FnMut() -> f64, s: f64| Vec3::new(next() - 0.5, next(), next() - 0.5) * s;
+            let o = if k % 4 == 0 { p(&mut next, 1.2) } else { p(&mut next, 8.0) + Vec3::new(0.0, 0.01, 0.0) };
+            let target = p(&mut next, 2.5);
+            if target == o {
+                continue;
+            }
+            let ray = Ray::new(o, target - o);
+            let t_max = if k % 3 == 0 { next() * 1.5 } else { f64::INFINITY };
+            let (a, b) = (cheap.intersect(&ray, t_max, &mut stats), walked.intersect(&ray, t_max, &mut stats));
+            let key = |h: Option<SceneHit>| h.map(|h| (h.object, h.hit.t.to_bits(), h.hit.uv.map(f64::to_bits)));
+            assert_eq!(key(a), key(b), "{ray:?} up to {t_max}");
+            if let Some(h) = a {
+                hits[h.object as usize] += 1;
+            }
+            let occ = cheap.occluded(&ray, t_max, &mut stats);
+            assert_eq!(occ, walked.occluded(&ray, t_max, &mut stats), "{ray:?} up to {t_max}");
+            blocked += occ as usize;
+        }
+        assert!(hits.iter().all(|&n| n > 500) && blocked > 10_000, "hits per object {hits:?}, blocked {blocked}");
+    }
+
+    #[test]
+    fn the_walk_stays_for_more_objects_or_costlier_shapes() {
+        // Four spheres: tested in order; five: walked; a torus among cheap shapes: walked.
+        assert!(load(&SPHERE.repeat(4)).bvh.is_flat());
+        assert!(!load(&SPHERE.repeat(SCENE_LINEAR_MAX_OBJECTS + 1)).bvh.is_flat());
+        let torus = "[[object]]\nshape = \"torus\"\nmajor_radius = 1\nminor_radius = 0.25\n";
+        assert!(!load(&format!("{SPHERE}{torus}")).bvh.is_flat());
     }
 }

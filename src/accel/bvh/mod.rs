@@ -386,6 +386,26 @@ impl Bvh {
         bvh
     }
 
+    /// A "hierarchy" with no nodes over primitives `0..n`: every query tests them all, in
+    /// index order, as it tests unbounded primitives. For a handful of cheap primitives
+    /// that is less work than a walk, whose set-up and first eight-wide node test alone
+    /// cost more than several sphere tests.
+    pub fn linear(n: usize) -> Bvh {
+        Bvh { unbounded: (0..n as u32).collect(), ..Bvh::default() }
+    }
+
+    /// Whether the hierarchy has no nodes, so that a query only tests `always_tested()`
+    /// (a `linear` one, or one whose primitives are all unbounded or empty).
+    pub fn is_flat(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    /// The primitives every query tests, in the order it tests them: those with
+    /// non-finite bounds, or all of them in a `linear` hierarchy.
+    pub fn always_tested(&self) -> &[u32] {
+        &self.unbounded
+    }
+
     /// Bytes the hierarchy holds on the heap (nodes and primitive indices, by capacity).
     pub fn heap_bytes(&self) -> usize {
         self.nodes.capacity() * std::mem::size_of::<Node>()
