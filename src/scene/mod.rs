@@ -24,10 +24,11 @@ pub const SCENE_BVH_TRAVERSAL_COST: f64 = 0.25;
 /// miss in a few dozen instructions (`culls_cheaply`), test all their objects in order
 /// instead of walking the BVH: the walk's set-up and one eight-wide node test cost more
 /// than a sphere's or a box's whole test. Callgrind, RGB at 160×120, linear against the
-/// BVH: 0.86 of the instructions for `whitted1980.toml` (a plane and two spheres), 0.95 for
-/// the peers' Scene A (plane, sphere, box), 0.93 for `newton_prism.toml` (mesh, box); but
-/// 1.57 for `polygons.toml` and 1.15 for `tori.toml`, whose shapes the node test culls
-/// more cheaply than their own tests do, and more objects make a walk pay.
+/// BVH: 0.83 of the instructions for `whitted1980.toml` (a plane and two spheres), 0.92 for
+/// the peers' Scene A (plane, sphere, box) and for `newton_prism.toml` (mesh, box); but,
+/// tested in order through the walk's loop for unbounded objects, 1.57 for `polygons.toml`
+/// and 1.15 for `tori.toml`, whose shapes the node test culls more cheaply than their own
+/// tests do; and more objects make a walk pay.
 pub const SCENE_LINEAR_MAX_OBJECTS: usize = 4;
 
 /// Which light transport mode to render in.
