@@ -116,6 +116,16 @@ fn visible_cells() -> &'static [Cell; VISIBLE_CELLS] {
     })
 }
 
+/// `u` in [0, 1], NaN taken to 0 (`f64::clamp` keeps NaN).
+#[inline(always)]
+fn unit_interval(u: f64) -> f64 {
+    if u > 0.0 {
+        u.min(1.0)
+    } else {
+        0.0
+    }
+}
+
 /// F⁻¹(u) of the visible table at `u ∈ [0, 1]` (not NaN: callers map it to 0 first), and
 /// its cell.
 #[inline(always)]
@@ -184,9 +194,8 @@ impl LambdaPdf {
     /// F⁻¹(u) and 1/p there.
     #[inline]
     fn sample_with_inverse_pdf(self, u: f64) -> (f64, f64) {
-        // u in [0, 1], NaN taken to 0 (`clamp` would keep it, and give λ = NaN, or 830 nm
-        // with cell 0's density).
-        let u = if u > 0.0 { u.min(1.0) } else { 0.0 };
+        // `clamp` would keep a NaN, and give λ = NaN, or 830 nm with cell 0's density.
+        let u = unit_interval(u);
         match self {
             LambdaPdf::Uniform => (LAMBDA_MIN_NM + u * RANGE_NM, RANGE_NM),
             LambdaPdf::Visible => {
@@ -205,7 +214,7 @@ impl<const L: usize> SampledWavelengths<L> {
     fn stratified_in(n: usize, u: f64, p: LambdaPdf) -> Self {
         // u in [0, 1] once (NaN → 0), so that each lane's position (i + u)/n lies in
         // [0, 1] without a clamp of its own.
-        let u = if u > 0.0 { u.min(1.0) } else { 0.0 };
+        let u = unit_interval(u);
         let inv_n = 1.0 / n as f64;
         let mut wl = Self::spectral_empty(n as u16, lane_mask(n));
         let bound = super::importance_bound();
