@@ -237,8 +237,10 @@ if ! skip scaling; then
   } >> "$MD"
   : > "$WORK/fit.txt"
   for level in 2 3 4 5 6; do
-    python3 scenes/gen_sphereflake.py --level $level -o "$WORK/sf$level.toml" > /dev/null
-    n=$(grep -c '^shape = "sphere"' "$WORK/sf$level.toml")
+    # the compact form (shape "spheres" and a list file): the same objects and image, read
+    # without a TOML table per sphere (level 6's 600 000 tables take 11 s and 2 GB to parse)
+    python3 scenes/gen_sphereflake.py --level $level --list -o "$WORK/sf$level.toml" > /dev/null
+    n=$(grep -vc '^#' "$WORK/sf$level.spheres.txt")
     t0=$(date +%s.%N)
     t=$(prism_time "$WORK/sf$level.toml" --width 640 --height 480 --spp 1 --threads 2)
     wall=$(awk -v a="$t0" -v b="$(date +%s.%N)" -v t="$t" 'BEGIN {printf "%.3f", b - a - t}')

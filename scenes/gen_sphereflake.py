@@ -3,12 +3,14 @@
 spheres) as the POV-Ray peer renders it (shared/peers/povray/sphereflake.pov).
 
     python3 scenes/gen_sphereflake.py [SPHERES_TXT] [-o OUT_TOML]
-    python3 scenes/gen_sphereflake.py --level N [-o OUT_TOML]
+    python3 scenes/gen_sphereflake.py --level N [-o OUT_TOML] [--list]
 
 With --level the spheres are generated here instead of read (the same construction as
 shared/peers/povray/gen_scenes.py: 9 children of a third the radius, 6 on the equator and
 3 at 54.74 degrees; level N has (9^(N+1) - 1)/8 spheres, level 4 the 7381 of the list);
-benches/peers.sh uses levels 2 to 6 for time against scene size.
+benches/peers.sh uses levels 2 to 6 for time against scene size, with --list: the
+spheres go to OUT's .spheres.txt, one `x y z r` per line, and the TOML holds one
+`shape = "spheres"` object (the same objects, read without a TOML table each).
 
 SPHERES_TXT holds one sphere per line, `x y z r`, in POV-Ray's left-handed frame with y up
 (default: ../shared/peers/povray/sphereflake_spheres.txt relative to the repo root); OUT
@@ -173,14 +175,31 @@ def write_toml(spheres, out, level=4):
             )
 
 
+def write_list(spheres, out, level=4):
+    """The compact form: the TOML holds one `shape = "spheres"` object whose `file`, written
+    beside it, lists the spheres one per line (`x y z r`, the same decimals as the TOML form,
+    so prism reads the same numbers and renders the same image)."""
+    base = os.path.splitext(os.path.basename(out))[0] + ".spheres.txt"
+    with open(os.path.join(os.path.dirname(os.path.abspath(out)), base), "w") as f:
+        f.write(f"# sphereflake level {level}: {len(spheres)} spheres, x y z r (written by scenes/gen_sphereflake.py)\n")
+        for x, y, z, r in spheres:
+            f.write(f"{num(x)} {num(y)} {num(z)} {num(r)}\n")
+    with open(out, "w") as f:
+        f.write(HEADER.format(n=len(spheres), level=level))
+        f.write(f'\n[[object]]\nshape = "spheres"\nfile = "{base}"\nmaterial = "flake"\n')
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("spheres", nargs="?", default=DEFAULT_IN, help="x y z r per line (POV-Ray frame)")
     ap.add_argument("-o", "--output", default=DEFAULT_OUT, help="TOML scene to write")
     ap.add_argument("--level", type=int, help="generate this level instead of reading SPHERES_TXT")
+    ap.add_argument(
+        "--list", action="store_true", help="write the spheres to OUTPUT's .spheres.txt (shape \"spheres\")"
+    )
     a = ap.parse_args()
     spheres = generated(a.level) if a.level is not None else read_spheres(a.spheres)
-    write_toml(spheres, a.output, 4 if a.level is None else a.level)
+    (write_list if a.list else write_toml)(spheres, a.output, 4 if a.level is None else a.level)
     print(f"{a.output}: {len(spheres)} spheres")
 
 

@@ -461,6 +461,7 @@ fn transform(i: usize, steps: &[TransformStep]) -> R<Option<Box<Transform>>> {
 /// Every shape name.
 const SHAPES: &[&str] = &[
     "sphere",
+    "spheres",
     "plane",
     "triangle",
     "box",
@@ -512,6 +513,7 @@ fn triangle_algorithm(a: Option<&str>, path: &[Seg]) -> R<TriangleAlgorithm> {
 fn shape_keys(shape: &str) -> Option<&'static [&'static str]> {
     Some(match shape {
         "sphere" => &["center", "radius", "algorithm"],
+        "spheres" => &["file", "algorithm"],
         "plane" => &["normal", "point", "offset"],
         "triangle" => &["vertices", "algorithm"],
         "box" => &["min", "max"],
@@ -576,7 +578,8 @@ fn set_keys(o: &ObjectSection) -> Vec<&'static str> {
     k
 }
 
-fn object(i: usize, o: &ObjectSection, materials: &HashMap<String, u32>, ctx: &Ctx) -> R<(Object, String)> {
+/// Object `i`'s shape name is known and it sets only that shape's keys.
+fn check_keys(i: usize, o: &ObjectSection) -> R<()> {
     let p = |k: &'static str| kp!["object", i, k];
     let Some(allowed) = shape_keys(&o.shape) else {
         return err(&p("shape"), format!("unknown shape \"{}\" (shapes: {})", o.shape, SHAPES.join(", ")));
@@ -589,6 +592,61 @@ fn object(i: usize, o: &ObjectSection, materials: &HashMap<String, u32>, ctx: &C
             );
         }
     }
+    Ok(())
+}
+
+/// Object `i`'s material index (0, the default matte one, when it names none).
+fn material_id(i: usize, o: &ObjectSection, materials: &HashMap<String, u32>) -> R<u32> {
+    Ok(match &o.material {
+        None => 0,
+        Some(m) => match materials.get(m) {
+            Some(&id) => id,
+            None => {
+                let mut names: Vec<&String> = materials.keys().filter(|k| !k.starts_with('\0')).collect();
+                names.sort();
+                let list = names.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ");
+                return err(&kp!["object", i, "material"], format!("no material named \"{m}\" (defined: {list})"));
+            }
+        },
+    })
+}
+
+/// `shape = "spheres"`: one object per sphere of the list file, each with the table's
+/// material and transform, in the file's order (`loader::spheres`).
+fn sphere_list(i: usize, o: &ObjectSection, materials: &HashMap<String, u32>, ctx: &Ctx) -> R<Vec<Object>> {
+    check_keys(i, o)?;
+    let p = |k: &'static str| kp!["object", i, k];
+    let Some(f) = &o.file else {
+        return err(&kp!["object", i], "shape \"spheres\" needs `file` (one sphere per line: `x y z r`)");
+    };
+    let algorithm = sphere_algorithm(o.algorithm.as_deref(), &p("algorithm"))?;
+    let material = material_id(i, o, materials)?;
+    let transform = transform(i, &o.transform)?;
+    let list = match super::spheres::load_spheres(&ctx.base_dir.join(f)) {
+        Ok(l) => l,
+        Err(e) => return err(&p("file"), e),
+    };
+    Ok(list
+        .into_iter()
+        .map(|s| Object {
+            shape: Shape::Sphere(Sphere { center: s.center, radius: s.radius, algorithm }),
+            material,
+            transform: transform.clone(),
+        })
+        .collect())
+}
+
+fn sphere_algorithm(a: Option<&str>, path: &[Seg]) -> R<SphereAlgorithm> {
+    Ok(match a {
+        None | Some("geometric") => SphereAlgorithm::Geometric,
+        Some("algebraic") => SphereAlgorithm::Algebraic,
+        Some(a) => return err(path, format!("unknown sphere algorithm \"{a}\" (geometric, algebraic)")),
+    })
+}
+
+fn object(i: usize, o: &ObjectSection, materials: &HashMap<String, u32>, ctx: &Ctx) -> R<(Object, String)> {
+    let p = |k: &'static str| kp!["object", i, k];
+    check_keys(i, o)?;
     let need = |v: Option<Vec3Value>, k: &'static str| -> R<Vec3> {
         match v {
             None => err(&kp!["object", i], format!("shape \"{}\" needs `{k}`", o.shape)),
@@ -605,13 +663,7 @@ fn object(i: usize, o: &ObjectSection, materials: &HashMap<String, u32>, ctx: &C
             if !(radius.is_finite() && radius > 0.0) {
                 return err(&p("radius"), format!("radius must be > 0 (got {radius})"));
             }
-            let algorithm = match o.algorithm.as_deref() {
-                None | Some("geometric") => SphereAlgorithm::Geometric,
-                Some("algebraic") => SphereAlgorithm::Algebraic,
-                Some(a) => {
-                    return err(&p("algorithm"), format!("unknown sphere algorithm \"{a}\" (geometric, algebraic)"))
-                }
-            };
+            let algorithm = sphere_algorithm(o.algorithm.as_deref(), &p("algorithm"))?;
             Shape::Sphere(Sphere { center, radius, algorithm })
         }
         "plane" => {
@@ -736,18 +788,7 @@ fn object(i: usize, o: &ObjectSection, materials: &HashMap<String, u32>, ctx: &C
         | "ratiotoroid" => superquadric(i, o)?,
         _ => unreachable!("checked by shape_keys"),
     };
-    let material = match &o.material {
-        None => 0,
-        Some(m) => match materials.get(m) {
-            Some(&id) => id,
-            None => {
-                let mut names: Vec<&String> = materials.keys().filter(|k| !k.starts_with('\0')).collect();
-                names.sort();
-                let list = names.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ");
-                return err(&p("material"), format!("no material named \"{m}\" (defined: {list})"));
-            }
-        },
-    };
+    let material = material_id(i, o, materials)?;
     let transform = transform(i, &o.transform)?;
     Ok((Object { shape, material, transform }, o.name.clone().unwrap_or_default()))
 }
@@ -876,9 +917,16 @@ pub fn scene(f: &SceneFile, ctx: &Ctx, ior: IorResolver) -> R<Scene> {
     let mut objects = Vec::new();
     let mut names = Vec::new();
     for (i, o) in f.object.iter().enumerate() {
-        let (obj, name) = object(i, o, &ids, ctx)?;
-        objects.push(obj);
-        names.push(name);
+        if o.shape == "spheres" {
+            let list = sphere_list(i, o, &ids, ctx)?;
+            let name = o.name.clone().unwrap_or_default();
+            names.extend(std::iter::repeat_n(name, list.len()));
+            objects.extend(list);
+        } else {
+            let (obj, name) = object(i, o, &ids, ctx)?;
+            objects.push(obj);
+            names.push(name);
+        }
     }
     let mut scene = Scene {
         objects,

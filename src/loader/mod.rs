@@ -6,6 +6,7 @@ pub mod convert;
 pub mod glasses;
 mod obj;
 pub mod schema;
+mod spheres;
 
 use crate::error::{Error, Result};
 use crate::optics::ior::Ior;
@@ -153,6 +154,39 @@ mod tests {
         assert!(e.starts_with("t.toml:1:"), "{e}");
         let e = load_err("[materials.m]\ndiffuse = [1, 2]\n");
         assert!(e.starts_with("t.toml:5:11: materials.m.diffuse:"), "{e}");
+    }
+
+    #[test]
+    fn a_sphere_list_is_the_objects_of_its_lines() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("s.txt"), "# two\n0.5 1 -2 0.25\n\n3 0 0.1 2 # big\n").unwrap();
+        let head = "[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\n[materials.m]\ndiffuse = 0.5\n\
+                    [[object]]\nshape = \"plane\"\n";
+        let tf = "transform = [{ rotate = [0, 1, 0, 30] }, { translate = [1, 0, 0] }]\n";
+        let list = format!(
+            "{head}[[object]]\nname = \"flake\"\nshape = \"spheres\"\nfile = \"s.txt\"\nmaterial = \"m\"\n{tf}"
+        );
+        let tables = format!(
+            "{head}[[object]]\nname = \"flake\"\nshape = \"sphere\"\ncenter = [0.5, 1, -2]\nradius = 0.25\nmaterial = \"m\"\n{tf}\
+             [[object]]\nname = \"flake\"\nshape = \"sphere\"\ncenter = [3, 0, 0.1]\nradius = 2\nmaterial = \"m\"\n{tf}"
+        );
+        let a = load_str(&list, "t.toml", dir.path()).unwrap();
+        let b = load_str(&tables, "t.toml", dir.path()).unwrap();
+        assert_eq!(a.objects.len(), 3);
+        assert_eq!(format!("{:?}", a.objects), format!("{:?}", b.objects));
+        assert_eq!(a.object_names, ["", "flake", "flake"]);
+        assert_eq!(a.object_names, b.object_names);
+        // Errors: the key in the scene, then the list's own file, line and column.
+        std::fs::write(dir.path().join("bad.txt"), "0 0 0 1\n0 0 0 -1\n").unwrap();
+        let e = load_str(&list.replace("s.txt", "bad.txt"), "t.toml", dir.path()).unwrap_err().to_string();
+        let bad = dir.path().join("bad.txt").display().to_string();
+        assert_eq!(e, format!("t.toml:11:8: object[1].file: {bad}:2:7: radius must be > 0 (got -1)"));
+        let e = load_str(&list.replace("s.txt", "none.txt"), "t.toml", dir.path()).unwrap_err().to_string();
+        assert!(e.starts_with("t.toml:11:8: object[1].file: ") && e.contains("none.txt"), "{e}");
+        let e = load_err("[[object]]\nshape = \"spheres\"\n");
+        assert_eq!(e, "t.toml:4:1: object[0]: shape \"spheres\" needs `file` (one sphere per line: `x y z r`)");
+        let e = load_err("[[object]]\nshape = \"spheres\"\nfile = \"s.txt\"\nradius = 2\n");
+        assert!(e.starts_with("t.toml:7:10: object[0].radius: `radius` does not apply"), "{e}");
     }
 
     #[test]
