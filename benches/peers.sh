@@ -163,20 +163,36 @@ fi
 # ---------------------------------------------------------------- Embree 3
 if [ "$have_embree" = 1 ] && ! skip embree; then
   gcc -O3 -march=native -fopenmp benches/peers/embree_rays.c -lembree3 -lm -o "$WORK/embree_rays"
-  cargo bench -q --bench bvh_rays -- --reps "$RUNS" --dump "$WORK/rays.bin" > "$WORK/prism_rays.txt"
-  "$WORK/embree_rays" "$WORK/rays.bin" "$RUNS" 1,2 > "$WORK/embree_rays.txt"
+  # Alternated like the other peers: each run is one timed pass of prism's walk (after its
+  # warm-up pass) and then one of Embree's, on the rays the first run dumped, so a slow
+  # spell of the machine falls on one pair; the ratio is the median of the runs' ratios.
+  for r in $(seq 1 "$RUNS"); do
+    dump=(); [ "$r" = 1 ] && dump=(--dump "$WORK/rays.bin")
+    cargo bench -q --bench bvh_rays -- --reps 1 "${dump[@]}" > "$WORK/prism_rays.$r.txt"
+    "$WORK/embree_rays" "$WORK/rays.bin" 1 1,2 > "$WORK/embree_rays.$r.txt"
+  done
+  cp "$WORK/prism_rays.1.txt" "$WORK/prism_rays.txt"; cp "$WORK/embree_rays.1.txt" "$WORK/embree_rays.txt"
   get() { sed -n "s/^threads=$2 $3 *median *\([0-9.]*\).*/\1/p" "$1"; }
+  # per (threads, set): the runs' prism and Embree figures, and the median of their ratios
+  runs_of() { for r in $(seq 1 "$RUNS"); do get "$WORK/$1_rays.$r.txt" "$2" "$3"; done | tr '\n' ' '; }
+  paired() {
+    for r in $(seq 1 "$RUNS"); do
+      ratio "$(get "$WORK/prism_rays.$r.txt" "$1" "$2")" "$(get "$WORK/embree_rays.$r.txt" "$1" "$2")"; echo
+    done | median
+  }
   {
     echo "### prism's BVH against Embree 3 (\`rtcIntersect1\` / \`rtcOccluded1\`), Mrays/s"
     echo
     echo "Same mesh, same rays (benches/bvh_rays.rs writes them, benches/peers/embree_rays.c reads them):"
     echo "$(head -1 "$WORK/prism_rays.txt" | sed 's/^prism: //'). Embree: $(head -1 "$WORK/embree_rays.txt" | sed 's/.*; //')."
     echo
+    echo "Medians of $RUNS alternating runs (prism, then Embree); the ratio is the median of the runs' own ratios."
+    echo
     echo "| rays | threads | prism | Embree | prism / Embree | goal ≥ 0.5 |"
     echo "|---|---|---|---|---|---|"
     for set in primary incoh_in incoh_box occl_in; do
       for t in 1 2; do
-        p=$(get "$WORK/prism_rays.txt" $t $set); e=$(get "$WORK/embree_rays.txt" $t $set); x=$(ratio "$p" "$e")
+        p=$(runs_of prism $t $set | median); e=$(runs_of embree $t $set | median); x=$(paired $t $set)
         echo "| $set | $t | $p | $e | $x | $(ge_verdict "$x" 0.5) |"
       done
     done
