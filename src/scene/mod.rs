@@ -260,12 +260,6 @@ impl Scene {
     /// The hit of `ray` with object `i`, if nearer than `t_max`.
     #[inline]
     fn intersect_object(&self, i: usize, ray: &Ray, t_max: f64) -> Option<Hit> {
-        self.intersect_object_inlined(i, ray, t_max)
-    }
-
-    /// `intersect_object`, always inlined: the flat loop's body.
-    #[inline(always)]
-    fn intersect_object_inlined(&self, i: usize, ray: &Ray, t_max: f64) -> Option<Hit> {
         let o = &self.objects[i];
         match &o.transform {
             // Spheres, the commonest leaf, are tested here, without a call into the
@@ -280,15 +274,21 @@ impl Scene {
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f64, stats: &mut Stats) -> Option<SceneHit> {
         if self.bvh.is_flat() {
-            self.intersect_flat(ray, t_max, stats)
-        } else {
-            self.intersect_walk(ray, t_max, stats)
+            // No nodes: the objects are tested in order (`SCENE_LINEAR_MAX_OBJECTS`), the
+            // nearest kept, the first of equal distances, as the walk's leaves keep it.
+            // `traverse_nearest` would answer the same through its closures; this loop is
+            // 3 % fewer instructions on the peers' Scene A (1423 M against 1466 M).
+            let (mut best, mut t_max) = (None, t_max);
+            let prims = self.bvh.always_tested();
+            for &i in prims {
+                if let Some(hit) = self.intersect_object(i as usize, ray, t_max) {
+                    t_max = hit.t;
+                    best = Some(SceneHit { hit, object: i });
+                }
+            }
+            stats.tests += prims.len() as u64;
+            return best;
         }
-    }
-
-    /// `intersect` through the BVH.
-    #[inline(never)]
-    fn intersect_walk(&self, ray: &Ray, t_max: f64, stats: &mut Stats) -> Option<SceneHit> {
         let mut tests = 0u64;
         let r = self.bvh.traverse_nearest(ray, t_max, |prim, t| {
             tests += 1;
@@ -296,26 +296,6 @@ impl Scene {
         });
         stats.tests += tests;
         r.map(|(object, hit)| SceneHit { hit, object })
-    }
-
-    /// `intersect` of a scene without nodes (`SCENE_LINEAR_MAX_OBJECTS`): the objects are
-    /// tested in order, the nearest kept, the first of equal distances, as the walk's
-    /// leaves keep it. `traverse_nearest` would answer the same through its closures; this
-    /// loop is 3 % fewer instructions on the peers' Scene A (1423 M against 1466 M), and
-    /// 1.5 % fewer again (1401 M) in a function of its own with the object test inlined:
-    /// inside `intersect` it paid the walk's prologue (a 5.8 KB stack frame and its probe).
-    #[inline(never)]
-    fn intersect_flat(&self, ray: &Ray, t_max: f64, stats: &mut Stats) -> Option<SceneHit> {
-        let (mut best, mut t_max) = (None, t_max);
-        let prims = self.bvh.always_tested();
-        for &i in prims {
-            if let Some(hit) = self.intersect_object_inlined(i as usize, ray, t_max) {
-                t_max = hit.t;
-                best = Some(SceneHit { hit, object: i });
-            }
-        }
-        stats.tests += prims.len() as u64;
-        best
     }
 
     /// Whether anything lies on the ray before `t_max` (shadow feelers: stops at the
