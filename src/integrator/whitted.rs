@@ -338,7 +338,13 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         let (n, ns) = if si.entering { (si.n, si.shading_n) } else { (-si.n, -si.shading_n) };
         let v = -ray.dir.normalize();
         let cd = m.diffuse.at(si.uv).sample(wl);
-        let mut l = m.ambient.sample(wl) * cd * scene.settings.ambient.sample(wl);
+        // Without an ambient coefficient (mirrors, glass) the ambient light is not looked up:
+        // the term would be +0 in every lane, as `zero()` is.
+        let mut l = if m.ambient.is_zero() {
+            SampledSpectrum::zero()
+        } else {
+            m.ambient.sample(wl) * cd * scene.settings.ambient.sample(wl)
+        };
         if !m.emission.is_zero() {
             l += m.emission.sample(wl);
         }
