@@ -2,8 +2,9 @@
 //! `x y z r` (centre and radius, scene units), separated by spaces or tabs. `#` starts a
 //! comment; blank lines are skipped. Every sphere becomes an object of its own, exactly as
 //! if it had its own `[[object]]` table, so the BVH and the image are the same; only the
-//! parse is cheaper. A 600 000-sphere flake (sphereflake level 6) loads in about a tenth of
-//! the time and memory of its 73 MB TOML form, whose parse tree alone takes 2 GB.
+//! parse is cheaper. The 597 871 spheres of sphereflake level 6 load in 3.0 s and 393 MiB
+//! peak against 11.5 s and 2.0 GiB for its 73 MB TOML form (toml's parse tree was most of
+//! both); what remains is mostly the BVH build.
 //!
 //! Errors give the file, the line and the column (1-based, in characters) of the field.
 
