@@ -27,30 +27,36 @@ pub fn load_spheres(path: &Path) -> Result<Vec<ListedSphere>, String> {
     parse_spheres(&text).map_err(|(line, col, msg)| format!("{}:{line}:{col}: {msg}", path.display()))
 }
 
-/// Parse the text of a sphere list: the spheres, or (line, column, message).
+/// Parse the text of a sphere list: the spheres, or (line, column, message), the place
+/// found by the scene's own `line_col` only when there is an error.
 pub fn parse_spheres(text: &str) -> Result<Vec<ListedSphere>, (usize, usize, String)> {
+    let fail = |offset: usize, msg: String| {
+        let (line, col) = super::line_col(text, offset);
+        Err((line, col, msg))
+    };
     let mut out = Vec::new();
-    for (n, raw) in text.lines().enumerate() {
+    let mut line_start = 0; // byte offset of the line in `text`
+    for piece in text.split_inclusive('\n') {
+        let raw = piece.strip_suffix('\n').unwrap_or(piece);
+        let raw = raw.strip_suffix('\r').unwrap_or(raw);
         let line = raw.split('#').next().unwrap_or("");
         let mut v = [0.0; 4];
         let mut count = 0;
         let mut pos = 0; // byte offset of the search in `line`
         while let Some(start) = line[pos..].find(|c: char| !c.is_ascii_whitespace()).map(|s| pos + s) {
             let end = line[start..].find(|c: char| c.is_ascii_whitespace()).map_or(line.len(), |e| start + e);
-            let col = raw[..start].chars().count() + 1;
-            let field = &line[start..end];
+            let (at, field) = (line_start + start, &line[start..end]);
             if count == 4 {
-                return Err((n + 1, col, format!("extra field \"{field}\" (a line is `x y z r`)")));
+                return fail(at, format!("extra field \"{field}\" (a line is `x y z r`)"));
             }
-            let x: f64 = match field.parse() {
-                Ok(x) => x,
-                Err(_) => return Err((n + 1, col, format!("\"{field}\" is not a number"))),
+            let Ok(x) = field.parse::<f64>() else {
+                return fail(at, format!("\"{field}\" is not a number"));
             };
             if !x.is_finite() {
-                return Err((n + 1, col, format!("{field} is not finite")));
+                return fail(at, format!("{field} is not finite"));
             }
             if count == 3 && x <= 0.0 {
-                return Err((n + 1, col, format!("radius must be > 0 (got {field})")));
+                return fail(at, format!("radius must be > 0 (got {field})"));
             }
             v[count] = x;
             count += 1;
@@ -60,13 +66,14 @@ pub fn parse_spheres(text: &str) -> Result<Vec<ListedSphere>, (usize, usize, Str
             0 => {}
             4 => out.push(ListedSphere { center: Vec3::new(v[0], v[1], v[2]), radius: v[3] }),
             _ => {
-                let col = line.trim_end().chars().count() + 1;
-                return Err((n + 1, col, format!("{count} numbers where a line needs 4 (`x y z r`)")));
+                let at = line_start + line.trim_end().len();
+                return fail(at, format!("{count} numbers where a line needs 4 (`x y z r`)"));
             }
         }
+        line_start += piece.len();
     }
     if out.is_empty() {
-        return Err((1, 1, "no spheres in the file (one per line: `x y z r`)".into()));
+        return fail(0, "no spheres in the file (one per line: `x y z r`)".into());
     }
     Ok(out)
 }
