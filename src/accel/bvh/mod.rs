@@ -377,7 +377,7 @@ impl Bvh {
             if b.min.cmpgt(b.max).any() {
                 continue;
             }
-            items.push(build::Item { bounds: *b, centroid: b.center(), index: i as u32 });
+            items.push(build::Item { bounds: *b, index: i as u32, bins: [0; 3] });
         }
         let mut bvh = Bvh { unbounded, ..Bvh::default() };
         if !items.is_empty() {
