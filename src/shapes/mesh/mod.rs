@@ -28,7 +28,6 @@
 //! smooth = true              # interpolate the file's vertex normals when it has them
 //! ```
 
-use std::collections::HashMap;
 use std::fmt;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -308,27 +307,40 @@ impl MeshData {
 
 /// Closedness after welding bit-identical positions: each directed edge once, its reverse
 /// once (an oriented 2-manifold without boundary).
+///
+/// By sorting, not hashing: the positions sorted by their bits give the weld's labels,
+/// and the directed edges, sorted as `a << 32 | b`, are each there once when no two
+/// neighbours are equal, and have their reverse when a binary search finds it. For a
+/// 1 M-triangle sphere like the Embree benchmark's, the mesh's set-up outside its BVH
+/// build took 2.1 s with two `HashMap`s (SipHash) and takes 0.57 s.
 fn is_closed(positions: &[Vec3], indices: &[[u32; 3]]) -> bool {
-    let mut weld: HashMap<[u64; 3], u32> = HashMap::new();
-    let ids: Vec<u32> = positions
-        .iter()
-        .map(|p| {
-            let key = [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
-            let next = weld.len() as u32;
-            *weld.entry(key).or_insert(next)
-        })
-        .collect();
-    let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+    let key = |i: u32| positions[i as usize].to_array().map(f64::to_bits);
+    let mut order: Vec<u32> = (0..positions.len() as u32).collect();
+    order.sort_unstable_by_key(|&i| key(i));
+    let mut ids = vec![0u32; positions.len()];
+    let mut label = 0u32;
+    for (k, &i) in order.iter().enumerate() {
+        if k > 0 && key(i) != key(order[k - 1]) {
+            label += 1;
+        }
+        ids[i as usize] = label;
+    }
+    let mut edges: Vec<u64> = Vec::with_capacity(3 * indices.len());
     for t in indices {
         let v = t.map(|i| ids[i as usize]);
         for k in 0..3 {
             let (a, b) = (v[k], v[(k + 1) % 3]);
             if a != b {
-                *edges.entry((a, b)).or_insert(0) += 1;
+                edges.push((a as u64) << 32 | b as u64);
             }
         }
     }
-    !edges.is_empty() && edges.iter().all(|(&(a, b), &n)| n == 1 && edges.get(&(b, a)) == Some(&1))
+    edges.sort_unstable();
+    // (a, b) → (b, a): the halves swapped.
+    let reverse = |e: u64| e.rotate_right(32);
+    !edges.is_empty()
+        && edges.windows(2).all(|w| w[0] != w[1])
+        && edges.iter().all(|&e| edges.binary_search(&reverse(e)).is_ok())
 }
 
 /// A triangle mesh shape.
@@ -644,5 +656,37 @@ mod tests {
         assert_eq!(m.triangles().count(), 1);
         let r = Ray::new(Vec3::new(1.5, 0.0, -1.0), Vec3::Z);
         assert!(m.intersect(&r, INF).is_none() && !m.occluded(&r, INF));
+    }
+
+    #[test]
+    fn closedness_welds_equal_positions_and_wants_each_edge_once_each_way() {
+        // A tetrahedron, faces wound outwards: every directed edge once, its reverse once.
+        let p = vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z];
+        let faces = vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+        assert!(is_closed(&p, &faces));
+        // Open: one face missing.
+        assert!(!is_closed(&p, &faces[..3]));
+        // One face flipped: its edges run the same way as their neighbours'.
+        let mut flipped = faces.clone();
+        flipped[3] = [1, 3, 2];
+        assert!(!is_closed(&p, &flipped));
+        // A face twice: its edges twice.
+        let mut twice = faces.clone();
+        twice.push(faces[3]);
+        assert!(!is_closed(&p, &twice));
+        // Every face with vertices of its own, the same positions bit for bit: welded,
+        // closed; with one position moved by one ulp, open.
+        let mut own = Vec::new();
+        let mut split = Vec::new();
+        for f in &faces {
+            let base = own.len() as u32;
+            own.extend(f.iter().map(|&i| p[i as usize]));
+            split.push([base, base + 1, base + 2]);
+        }
+        assert!(is_closed(&own, &split));
+        own[0].x = f64::from_bits(own[0].x.to_bits() + 1);
+        assert!(!is_closed(&own, &split));
+        // No edges at all (every triangle collapsed onto one position): not closed.
+        assert!(!is_closed(&[Vec3::ONE; 3], &[[0, 1, 2]]));
     }
 }
