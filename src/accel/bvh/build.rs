@@ -182,6 +182,9 @@ fn pad(b: Aabb) -> Aabb {
     Aabb { min: b.min - Vec3::splat(scale), max: b.max + Vec3::splat(scale) }
 }
 
+// `Item::bins` holds a bin in a byte.
+const _: () = assert!(SAH_BINS <= 256);
+
 /// Items per bin, per axis.
 type Counts = [[usize; SAH_BINS]; 3];
 /// Box of each bin's items, per axis.
