@@ -1,10 +1,16 @@
 //! Reading scenes: TOML → schema (serde) → `Scene`. Only this module (and the CLI) knows
 //! serde and toml. Every error is one line `file:line:column: key.path: message`.
 
+/// A key path from keys and indices: `kp!["object", 2, "radius"]`.
+macro_rules! kp {
+    ($($x:expr),* $(,)?) => { [$(Seg::from($x)),*] };
+}
+
 mod camera;
 pub mod convert;
 pub mod glasses;
 mod obj;
+mod objects;
 pub mod schema;
 mod spheres;
 
