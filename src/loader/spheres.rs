@@ -2,8 +2,9 @@
 //! `x y z r` (centre and radius, scene units), separated by spaces or tabs. `#` starts a
 //! comment; blank lines are skipped. Every sphere becomes an object of its own, exactly as
 //! if it had its own `[[object]]` table, so the BVH and the image are the same; only the
-//! parse is cheaper. The 597 871 spheres of sphereflake level 6 load in 3.0 s and 393 MiB
-//! peak against 11.5 s and 2.0 GiB for its 73 MB TOML form (toml's parse tree was most of
+//! parse is cheaper. The 597 871 spheres of sphereflake level 6 load and build in 1.8 s
+//! and 300 MiB peak (3c3d078; 3.0 s and 393 MiB before that commit's faster BVH build)
+//! against 11.5 s and 2.0 GiB for its 73 MB TOML form (toml's parse tree was most of
 //! both); what remains is mostly the BVH build.
 //!
 //! Errors give the file, the line and the column (1-based, in characters) of the field.
