@@ -182,6 +182,13 @@ mod tests {
         assert_eq!(format!("{:?}", a.objects), format!("{:?}", b.objects));
         assert_eq!(a.object_names, ["", "flake", "flake"]);
         assert_eq!(a.object_names, b.object_names);
+        // The list's spheres share one transform (the tables' each own one), and the
+        // geometry report counts it once.
+        let tf_of = |s: &Scene, i: usize| s.objects[i].transform.clone().unwrap();
+        assert!(std::sync::Arc::ptr_eq(&tf_of(&a, 1), &tf_of(&a, 2)));
+        assert!(!std::sync::Arc::ptr_eq(&tf_of(&b, 1), &tf_of(&b, 2)));
+        let one = std::mem::size_of::<crate::math::Transform>();
+        assert_eq!(a.geometry_report().geometry_bytes + one, b.geometry_report().geometry_bytes);
         // Errors: the key in the scene, then the list's own file, line and column.
         std::fs::write(dir.path().join("bad.txt"), "0 0 0 1\n0 0 0 -1\n").unwrap();
         let e = load_str(&list.replace("s.txt", "bad.txt"), "t.toml", dir.path()).unwrap_err().to_string();

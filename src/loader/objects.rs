@@ -13,8 +13,9 @@ use crate::shapes::{
 };
 use glam::DAffine3;
 use std::collections::HashMap;
+use std::sync::Arc;
 
-fn transform(i: usize, steps: &[TransformStep]) -> R<Option<Box<Transform>>> {
+fn transform(i: usize, steps: &[TransformStep]) -> R<Option<Arc<Transform>>> {
     if steps.is_empty() {
         return Ok(None);
     }
@@ -61,7 +62,7 @@ fn transform(i: usize, steps: &[TransformStep]) -> R<Option<Box<Transform>>> {
         m = step * m;
     }
     match Transform::from_affine(m) {
-        Some(t) => Ok(Some(Box::new(t))),
+        Some(t) => Ok(Some(Arc::new(t))),
         None => err(&kp!["object", i, "transform"], "the transform is singular (not invertible)"),
     }
 }

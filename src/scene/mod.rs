@@ -14,6 +14,7 @@ use crate::material::Material;
 use crate::math::{fp, Ray, Transform, Vec3};
 use crate::shapes::{Hit, Shape};
 use crate::spectrum::Spectrum;
+use std::sync::Arc;
 
 /// The SAH's cost of visiting a node of the scene's tree, relative to one object test (the
 /// meshes' trees use 1, measured for triangles). Objects cost more than triangles (a
@@ -102,8 +103,8 @@ pub struct Object {
     pub shape: Shape,
     /// Index into `Scene::materials`.
     pub material: u32,
-    /// Object → world, when not the identity.
-    pub transform: Option<Box<Transform>>,
+    /// Object → world, when not the identity; shared by the objects of one sphere list.
+    pub transform: Option<Arc<Transform>>,
 }
 
 /// The nearest hit in the scene.

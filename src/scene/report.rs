@@ -64,9 +64,13 @@ impl Scene {
                 r.mesh_build += d.build_time();
             }
         };
+        // A transform shared by several objects (a sphere list's) counts once.
+        let mut seen_transforms: HashSet<*const Transform> = HashSet::new();
         for o in &self.objects {
-            if o.transform.is_some() {
-                r.geometry_bytes += size_of::<Transform>();
+            if let Some(t) = &o.transform {
+                if seen_transforms.insert(Arc::as_ptr(t)) {
+                    r.geometry_bytes += size_of::<Transform>();
+                }
             }
             match &o.shape {
                 Shape::Mesh(m) => {
