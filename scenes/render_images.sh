@@ -28,6 +28,10 @@ done
 for s in scenes/cameras/*.toml; do
   r "$s" -o "scenes/images/camera_$(basename "$s" .toml).png" "$@"
 done
+# The peers' benchmark scenes (README "Scenes"), at 320×240 with their own samples per pixel.
+for s in scenes/peers/*.toml; do
+  r "$s" -o "scenes/images/peers_$(basename "$s" .toml).png" --width 320 --height 240 "$@"
+done
 # Ray trees (README "Ray trees").
 t() { ./target/release/prism tree "$@"; }
 t scenes/whitted1980.toml --pixel 300,300 -o scenes/images/tree_whitted1980.png

@@ -61,9 +61,9 @@ pub enum PlacementArg {
 /// Wavelength densities on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum LambdaPdfArg {
-    /// Uniform over 360–830 nm (the default).
+    /// Uniform over 360–830 nm.
     Uniform,
-    /// ∝ 1/cosh²(0.0072·(λ − 538 nm)) (Radziszewski et al. 2009; pbrt-v4).
+    /// ∝ 1/cosh²(0.0072·(λ − 538 nm)) (Radziszewski et al. 2009; pbrt-v4; the default).
     Visible,
 }
 

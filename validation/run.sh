@@ -17,7 +17,19 @@ python="${PYTHON:-python3}"
 
 if [ ! -x "$venv/bin/python" ]; then
     echo "creating $venv"
-    "$python" -m venv "$venv"
+    if ! "$python" -m venv "$venv"; then
+        # Debian ships venv's ensurepip separately (python3-venv): install it where we can.
+        rm -rf "$venv"
+        if command -v apt-get >/dev/null && [ "$(id -u)" = 0 ]; then
+            echo "installing Debian's python3-venv"
+            apt-get install -y -qq python3-venv >/dev/null \
+                || { apt-get update -qq && apt-get install -y -qq python3-venv >/dev/null; }
+            "$python" -m venv "$venv"
+        else
+            echo "validation: '$python -m venv' failed: install Debian's python3-venv" >&2
+            exit 1
+        fi
+    fi
 fi
 stamp="$venv/.requirements.sha256"
 want="$(sha256sum "$here/requirements.txt" | cut -d' ' -f1)"
