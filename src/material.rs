@@ -237,6 +237,13 @@ mod tests {
         assert!((d - 0.5f64.sqrt()).abs() < 1e-15);
         assert!((s - 1.0).abs() < 1e-12, "mirror direction gives the peak");
         assert_eq!(phong_factors(n, -l, v, 10.0), (0.0, 0.0));
+        // 10° off the mirror direction: (R·V)ⁿ = cos¹⁰(10°) = 0.8580539 at n = 10, and
+        // cos²⁰(10°) = 0.7362566 at n = 20 (the exponent matters away from the peak).
+        let (sin, cos) = 10f64.to_radians().sin_cos();
+        let off = Vec3::new(-0.5f64.sqrt() * (cos - sin), 0.5f64.sqrt() * (cos + sin), 0.0);
+        assert!((off.length() - 1.0).abs() < 1e-15 && (off.dot(v) - cos).abs() < 1e-15);
+        assert!((phong_factors(n, l, off, 10.0).1 - 0.858_053_9).abs() < 1e-7);
+        assert!((phong_factors(n, l, off, 20.0).1 - 0.736_256_6).abs() < 1e-7);
     }
 
     #[test]

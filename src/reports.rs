@@ -113,11 +113,14 @@ mod tests {
 
     #[test]
     fn planckian_locus_points() {
-        // Planckian locus (CIE 1931, c2 = 1.4388e-2 m·K; e.g. Wyszecki & Stiles Table 1(3.11)):
-        // 6504 K → (0.3135, 0.3237) to 4 decimals; 2856 K → (0.4476, 0.4074).
-        for (k, x0, y0) in [(6504.0, 0.3135, 0.3237), (2856.0, 0.4476, 0.4074)] {
+        // Planckian locus (CIE 1931 2°, c2 = 1.4388e-2 m·K), from colour-science 0.4.7:
+        // `sd_to_XYZ(sd_blackbody(T, SpectralShape(360, 830, 1)), cmfs, method="Integration")`
+        // with the 2° functions aligned to the same 1 nm shape: 6504 K → (0.3134652,
+        // 0.3235692), 2856 K → (0.4475386, 0.4074293) (to 4 decimals (0.3135, 0.3236) and
+        // (0.4475, 0.4074)).
+        for (k, x0, y0) in [(6504.0, 0.313_465_2, 0.323_569_2), (2856.0, 0.447_538_6, 0.407_429_3)] {
             let xy = color::xyz_to_xy(xyz_of(&parse_named(&format!("blackbody:{k}")).unwrap().unwrap()));
-            assert!((xy[0] - x0).abs() < 2e-4 && (xy[1] - y0).abs() < 2e-4, "{k}: {xy:?}");
+            assert!((xy[0] - x0).abs() < 1e-7 && (xy[1] - y0).abs() < 1e-7, "{k}: {xy:?}");
         }
     }
 

@@ -134,11 +134,28 @@ fn dispersive_glass_splits_a_packet_and_constant_glass_does_not() {
 fn split_tolerance_keeps_close_wavelengths_together() {
     let mut sc = prism_scene();
     sc.settings.wavelengths = 8;
-    // BK7 bends 360 nm and 830 nm apart by about 0.8° at this interface: a 1 rad
-    // tolerance keeps all lanes in one ray.
-    sc.settings.split_tolerance = 1.0;
-    let (rec, _) = record_tree(&sc, &ray_at_incidence(45.0), None);
+    let ray = ray_at_incidence(45.0);
+    // The spread of the refracted directions, from Snell's law and N-BK7's indices at the
+    // packet's wavelengths (the tree's eight midpoints, 389.4 … 800.6 nm): lanes 0 and 7
+    // bend furthest apart, 0.4262° (7.44e-3 rad) at 45°.
+    let (rec, _) = record_tree(&sc, &ray, None);
+    let lambdas = rec.nodes[0].wavelengths_nm.clone();
+    assert_eq!(lambdas.len(), 8);
+    let dir_of = |l: f64| snell(ray.dir.normalize(), left_normal(), 1.0 / bk7().n(l));
+    let spread = angle(dir_of(lambdas[0]), dir_of(lambdas[7]));
+    assert!((spread - 7.439e-3).abs() < 1e-5, "{spread}");
+    let s6 = angle(dir_of(lambdas[0]), dir_of(lambdas[6]));
+    assert!(s6 < 0.95 * spread, "{s6} {spread}"); // 0.94: lanes 0-6 stay within 0.99·spread
+                                                  // Just above the spread every lane stays in one ray; just below it, lane 7 leaves
+                                                  // the group of lanes 0-6 (a tolerance in the wrong unit fails one or the other).
+    sc.settings.split_tolerance = 1.01 * spread;
+    let (rec, _) = record_tree(&sc, &ray, None);
     assert_eq!(child(&rec, &rec.nodes[0], RayKind::Refracted).len(), 1);
+    sc.settings.split_tolerance = 0.99 * spread;
+    let (rec, _) = record_tree(&sc, &ray, None);
+    let refr = child(&rec, &rec.nodes[0], RayKind::Refracted);
+    let lanes: Vec<usize> = refr.iter().map(|&r| rec.nodes[r].wavelengths_nm.len()).collect();
+    assert_eq!(lanes, [7, 1]);
 }
 
 #[test]
@@ -149,12 +166,33 @@ fn fresnel_weights_conserve_energy_at_an_interface() {
         let root = &rec.nodes[0];
         let r = &rec.nodes[child(&rec, root, RayKind::Reflected)[0]];
         let t = &rec.nodes[child(&rec, root, RayKind::Refracted)[0]];
-        // R + T = 1 for a pure dielectric (r_s = 0, r_t = 1), and R is the exact Fresnel.
-        assert!((r.weight[0] + t.weight[0] - 1.0).abs() < 1e-15, "{deg}°");
+        // A pure dielectric (r_s = 0, r_t = 1): the reflected weight is R and the refracted
+        // T, both from Hecht's amplitudes here (not prism's Fresnel code), so R + T = 1
+        // is checked against the transmission amplitudes, not by construction.
         let n = bk7().n(550.0);
-        let f = prism::optics::fresnel::dielectric(deg.to_radians().cos(), 1.0, n).r;
-        assert!((r.weight[0] - f).abs() < 1e-12, "{deg}°");
+        let (want_r, want_t) = hecht(deg, 1.0, n);
+        assert!((r.weight[0] - want_r).abs() < 1e-12, "{deg}°: R {} vs {want_r}", r.weight[0]);
+        assert!((t.weight[0] - want_t).abs() < 1e-12, "{deg}°: T {} vs {want_t}", t.weight[0]);
+        assert!((want_r + want_t - 1.0).abs() < 1e-12);
+        if deg == 0.0 {
+            // Normal incidence: R = ((n − 1)/(n + 1))², 0.042388 for N-BK7 at 550 nm
+            // (n = 1.518522 from SCHOTT's Sellmeier coefficients).
+            assert!((n - 1.518_522).abs() < 1e-6, "{n}");
+            assert!((r.weight[0] - 0.042_388).abs() < 1e-6, "{}", r.weight[0]);
+        }
     }
+}
+
+/// Unpolarised R and T from n1 into n2 at `deg` incidence, from the Fresnel amplitudes
+/// (Hecht, Optics, eqs. 4.42-4.45): r⊥, r∥, t⊥, t∥, and T = (n₂cosθₜ/n₁cosθᵢ)·(t⊥² + t∥²)/2.
+fn hecht(deg: f64, n1: f64, n2: f64) -> (f64, f64) {
+    let (si, ci) = deg.to_radians().sin_cos();
+    let ct = (1.0 - (n1 / n2 * si).powi(2)).sqrt();
+    let rs = (n1 * ci - n2 * ct) / (n1 * ci + n2 * ct);
+    let rp = (n2 * ci - n1 * ct) / (n2 * ci + n1 * ct);
+    let ts = 2.0 * n1 * ci / (n1 * ci + n2 * ct);
+    let tp = 2.0 * n1 * ci / (n2 * ci + n1 * ct);
+    ((rs * rs + rp * rp) / 2.0, n2 * ct / (n1 * ci) * (ts * ts + tp * tp) / 2.0)
 }
 
 #[test]

@@ -496,7 +496,8 @@ mod tests {
         assert!(offset_origin(p, n, -Vec3::Y).y < 1.0);
         let far = Vec3::new(1e5, 0.0, 0.0);
         let d = offset_origin(far, Vec3::X, Vec3::X).x - 1e5;
-        assert!(d > 1e-5 * 0.9 && d < 1e-3);
+        // ORIGIN_OFFSET_REL·(1 + 1e5) = 1.00001e-4, to within an ulp of 1e5 (1.46e-11).
+        assert!((d - 1.00001e-4).abs() < 2e-11, "{d}");
     }
 
     #[test]

@@ -112,15 +112,40 @@ mod tests {
             for k in 0..90 {
                 let ci = (k as f64).to_radians().cos();
                 let f = dielectric(ci, n1, n2);
-                let t = 1.0 - f.r;
-                assert!((0.0..=1.0).contains(&f.r) && (f.r + t - 1.0).abs() < 1e-15);
+                assert!((0.0..=1.0).contains(&f.r));
                 if !f.tir {
+                    // T from the transmission amplitudes (Hecht, Optics, eq. 4.44-4.45 and
+                    // 4.60): t⊥ = 2n₁cosθᵢ/(n₁cosθᵢ + n₂cosθₜ), t∥ = 2n₁cosθᵢ/(n₂cosθᵢ +
+                    // n₁cosθₜ), T = (n₂cosθₜ / n₁cosθᵢ)·(t⊥² + t∥²)/2, with cosθₜ from
+                    // Snell here, not from `dielectric`: then R + T = 1.
+                    let si = (1.0 - ci * ci).sqrt();
+                    let ct = (1.0 - (n1 / n2 * si).powi(2)).sqrt();
+                    let ts = 2.0 * n1 * ci / (n1 * ci + n2 * ct);
+                    let tp = 2.0 * n1 * ci / (n2 * ci + n1 * ct);
+                    if ci > 0.0 {
+                        let t = n2 * ct / (n1 * ci) * (ts * ts + tp * tp) / 2.0;
+                        assert!((f.r + t - 1.0).abs() < 1e-12, "{n1}->{n2} at {k}°: R {} T {t}", f.r);
+                    }
                     // Stokes reciprocity: the same R from the other side at θₜ.
                     let back = dielectric(f.cos_t, n2, n1);
                     assert!((back.r - f.r).abs() < 1e-12, "{n1}->{n2} at {k}°");
                 }
             }
         }
+    }
+
+    #[test]
+    fn transmittance_from_amplitudes_at_sixty_degrees() {
+        // 1.0 → 1.5 at 60°: cosθₜ = √(1 − (sin 60°/1.5)²) = √(2/3); Hecht's amplitudes
+        // r⊥ = −0.4202041, r∥ = −0.0424492, so R = (r⊥² + r∥²)/2 = 0.0891867 and
+        // T = 0.9108133.
+        let f = dielectric(0.5, 1.0, 1.5);
+        let ct = (2.0f64 / 3.0).sqrt();
+        assert!((f.cos_t - ct).abs() < 1e-15);
+        let rs = (0.5 - 1.5 * ct) / (0.5 + 1.5 * ct);
+        let rp = (1.5 * 0.5 - ct) / (1.5 * 0.5 + ct);
+        assert!((f.r - (rs * rs + rp * rp) / 2.0).abs() < 1e-15);
+        assert!((f.r - 0.089_186_7).abs() < 1e-7, "{}", f.r);
     }
 
     #[test]

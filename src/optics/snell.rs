@@ -54,16 +54,19 @@ mod tests {
     #[test]
     fn snell_law_holds() {
         for (n1, n2) in [(1.0, 1.5), (1.5, 1.0), (1.0, 2.42), (1.33, 1.5)] {
+            // Every case is below its critical angle (1.5 → 1.0: 41.81°), so each refracts.
             for deg in [0.0, 10.0, 30.0, 40.0, 41.0] {
                 let d = dir_at(deg);
-                if let Some(t) = refract(d, Vec3::Y, n1 / n2) {
-                    assert!((t.length() - 1.0).abs() < 1e-14);
-                    let sin_t = t.x; // tangential component
-                    assert!((n1 * deg.to_radians().sin() - n2 * sin_t).abs() < 1e-14);
-                    assert!(t.y < 0.0, "continues into the second medium");
-                }
+                let t = refract(d, Vec3::Y, n1 / n2).expect("below the critical angle");
+                assert!((t.length() - 1.0).abs() < 1e-14);
+                let sin_t = t.x; // tangential component
+                assert!((n1 * deg.to_radians().sin() - n2 * sin_t).abs() < 1e-14);
+                assert!(t.y < 0.0, "continues into the second medium");
             }
         }
+        // 1.0 → 1.5 at 30°: sin θₜ = 0.5/1.5 = 1/3, θₜ = 19.4712206°.
+        let t = refract(dir_at(30.0), Vec3::Y, 1.0 / 1.5).unwrap();
+        assert!((t.x.asin().to_degrees() - 19.471_220_6).abs() < 1e-7, "{}", t.x.asin().to_degrees());
     }
 
     #[test]

@@ -72,6 +72,7 @@ mod tests {
         let up = Ray::new(Vec3::new(0.0, -3.0, 0.0), Vec3::Y);
         let h = p.intersect(&up, f64::INFINITY).unwrap();
         assert_eq!(h.t, 2.0);
+        assert_eq!(p.surface(&up, &h).n, Vec3::Y);
     }
 
     #[test]

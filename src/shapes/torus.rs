@@ -326,12 +326,12 @@ mod tests {
             assert!(s.n.dot(ray.dir) > 0.99, "leaving the tube: {:?}", s.n);
             // Straight down the axis: a quadruple root at the origin; the fallback normal
             // faces the ray.
+            // Every solver must find it, to within about ε^¼ (a quadruple root).
             let down = Ray::new(Vec3::new(0.0, 3.0, 0.0), -Vec3::Y);
-            if let Some(h) = t.intersect(&down, f64::INFINITY) {
-                assert!((h.t - 3.0).abs() < 1e-3, "{:?}: {}", t.solver, h.t);
-                let n = t.surface(&down, &h).n;
-                assert!(n.is_finite() && (n - Vec3::Y).length() < 1e-9);
-            }
+            let h = t.intersect(&down, f64::INFINITY).unwrap_or_else(|| panic!("{:?} misses the axis", t.solver));
+            assert!((h.t - 3.0).abs() < 1e-3, "{:?}: {}", t.solver, h.t);
+            let n = t.surface(&down, &h).n;
+            assert!(n.is_finite() && (n - Vec3::Y).length() < 1e-9);
             // The normal right at the origin, from any direction, is finite and unit.
             for d in [Vec3::X, Vec3::new(1.0, 1.0, 0.0), -Vec3::Y, Vec3::ZERO] {
                 let n = t.normal(Vec3::ZERO, d);

@@ -178,6 +178,11 @@ mod tests {
     #[test]
     fn illuminants() {
         assert!((d65(560.0) - 100.0).abs() < 1e-9);
+        // CIE 015:2004 table of D65: S(300) = 0.0341, S(460) = 117.812, S(760) = 46.4182
+        // (the O₂ band's dip).
+        assert!((d65(300.0) - 0.0341).abs() < 1e-9);
+        assert!((d65(460.0) - 117.812).abs() < 1e-9);
+        assert!((d65(760.0) - 46.4182).abs() < 1e-9);
         assert!((d65(562.5) - (d65(560.0) + d65(565.0)) / 2.0).abs() < 1e-9);
         assert!((illuminant_a(560.0) - 100.0).abs() < 1e-12);
         // CIE 015:2004 table: S_A(300) = 0.930483, S_A(780) = 241.675.

@@ -243,9 +243,15 @@ fn timing(major: f64, minor: f64, n: u64) -> [f64; 3] {
     })
 }
 
-fn report(n: u64, seed: u64) {
+/// Runs the reference comparison and prints its counts. `laguerre_bound`, per kind, is the
+/// most wrong answers Laguerre may give (known near-misses of the horn's singular point
+/// and the spindle's tips); the default solver and the closed form (which scenes choose,
+/// as the peers' primitives scene does) must give none.
+fn report(n: u64, seed: u64, laguerre_bound: Option<[u64; 4]>) {
     let default = SOLVERS.iter().position(|&s| s == PolySolver::default()).unwrap();
-    for (name, big, small) in KINDS {
+    let closed = SOLVERS.iter().position(|&s| s == PolySolver::ClosedForm).unwrap();
+    let laguerre = SOLVERS.iter().position(|&s| s == PolySolver::Laguerre).unwrap();
+    for (k, (name, big, small)) in KINDS.into_iter().enumerate() {
         let (wrong, hits, worst) = run(big, small, seed, n);
         println!(
             "{name:8} R={big} r={small}: {n} rays, {hits} reference hits; wrong answers \
@@ -257,12 +263,18 @@ fn report(n: u64, seed: u64) {
             println!("{name:8} ns per intersect: closed_form {:.0} laguerre {:.0} sturm {:.0}", ns[0], ns[1], ns[2]);
         }
         assert_eq!(wrong[default], 0, "{name}: the default solver must make no mistakes");
+        assert_eq!(wrong[closed], 0, "{name}: the closed form must make no mistakes");
+        if let Some(b) = laguerre_bound {
+            assert!(wrong[laguerre] <= b[k], "{name}: Laguerre {} wrong, at most {} known", wrong[laguerre], b[k]);
+        }
     }
 }
 
 #[test]
 fn solvers_agree_with_the_reference() {
-    report(20_000, 0x5EED);
+    // On this seed Laguerre takes 116 horn and 19 spindle near-misses as hits (README,
+    // "Intersection routines on hard rays": 5702 and 982 in 10⁶ rays).
+    report(20_000, 0x5EED, Some([0, 116, 19, 0]));
 }
 
 /// `cargo test --release --lib -- --ignored --nocapture million` prints the counts
@@ -271,5 +283,5 @@ fn solvers_agree_with_the_reference() {
 #[ignore]
 fn solvers_agree_with_the_reference_million() {
     let seed = std::env::var("PRISM_STRESS_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0x5EED);
-    report(1_000_000, seed);
+    report(1_000_000, seed, None);
 }
