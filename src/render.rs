@@ -14,7 +14,7 @@ use crate::integrator::{NoTree, Whitted};
 use crate::math::fp;
 use crate::sampling::{strata, Rng};
 use crate::scene::{RenderMode, Scene, Stats};
-use crate::spectrum::{cie, color, Mode, Placement, SampledWavelengths, WavelengthSampling};
+use crate::spectrum::{color, Mode, Placement, SampledWavelengths, WavelengthSampling};
 use std::time::{Duration, Instant};
 
 /// Tile side (pixels).
@@ -104,12 +104,14 @@ pub fn to_linear_srgb<const L: usize>(wl: &SampledWavelengths<L>, l: &crate::spe
         Mode::Spectral => {
             let n = wl.carrying() as f64;
             // A fixed-size table: with the knot clamped, neither row needs a bounds check.
-            let rows = cie::cmf_rows();
+            // The lane rows hold the CIE 1931 functions beside the importance bound the
+            // packet's draw read: the same cache lines.
+            let rows = crate::spectrum::lane_rows();
             let mut xyz = [0.0; 3];
             for i in 0..L {
                 if wl.pdf[i] > 0.0 {
-                    let k = (wl.knot[i] as usize).min(cie::CMF_ROWS - 2);
-                    let (a, b) = (rows[k], rows[k + 1]);
+                    let k = (wl.knot[i] as usize).min(crate::spectrum::DENSE_ROWS - 2);
+                    let (a, b) = (rows[k].xyz, rows[k + 1].xyz);
                     let f = wl.frac[i];
                     let c = [a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f, a[2] + (b[2] - a[2]) * f];
                     let w = fp::sanitize(l[i]) / (wl.pdf[i] * n);

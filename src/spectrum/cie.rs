@@ -99,12 +99,6 @@ pub fn cmf_row(i: usize) -> [f64; 3] {
     cmf_table().xyz[i]
 }
 
-/// All rows of the 1 nm table (row i at λ = 360 + i nm), for loops over many lanes.
-#[inline]
-pub fn cmf_rows() -> &'static [[f64; 3]; CMF_ROWS] {
-    &cmf_table().xyz
-}
-
 /// The colour matching functions at any wavelength, linearly interpolated, zero outside
 /// 360–830 nm.
 #[inline]

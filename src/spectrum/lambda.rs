@@ -93,26 +93,50 @@ struct Cell {
     inv_pdf: f64,
 }
 
+/// The visible density's inverse CDF F⁻¹ at the cell edges u = j/C, j = 0..=C: only the
+/// edges are stored (8 KiB), and a cell's width and density are found from its two edges
+/// when it is drawn. A table of whole cells (32 KiB) filled the 32 KiB L1 data cache by
+/// itself: cachegrind counted 12 of a spectral sample's 38 L1 misses in its lookups
+/// (whitted1980, 160×120), 3.4 with the edges alone.
+struct VisibleTable {
+    edge: [f64; VISIBLE_CELLS + 1],
+}
+
+impl VisibleTable {
+    /// Cell `j < C`: the same values, to the bit, as tabulating whole cells
+    /// (w = b − a, 1/p = C·w, p = 1/(1/p)).
+    #[inline(always)]
+    fn cell(&self, j: usize) -> Cell {
+        let (a, b) = (self.edge[j], self.edge[j + 1]);
+        let inv_pdf = VISIBLE_CELLS as f64 * (b - a);
+        Cell { lambda0: a, width: b - a, pdf: 1.0 / inv_pdf, inv_pdf }
+    }
+
+    /// Every cell, in order.
+    #[cfg(test)]
+    fn cells(&self) -> impl Iterator<Item = Cell> + '_ {
+        (0..VISIBLE_CELLS).map(|j| self.cell(j))
+    }
+}
+
 /// The visible density's inverse CDF F⁻¹ tabulated at u = j/1024 in closed form (atanh)
 /// and linear in between: the density is constant on each cell, equal to the closed form's
 /// mean over it, and drawing a lane is one lookup instead of an atanh.
-fn visible_cells() -> &'static [Cell; VISIBLE_CELLS] {
-    static T: OnceLock<[Cell; VISIBLE_CELLS]> = OnceLock::new();
+fn visible_cells() -> &'static VisibleTable {
+    static T: OnceLock<VisibleTable> = OnceLock::new();
     T.get_or_init(|| {
-        let edge = |j: usize| {
-            if j == VISIBLE_CELLS {
-                return LAMBDA_MAX_NM;
-            }
-            let t = VISIBLE_TANH_MIN + j as f64 / VISIBLE_CELLS as f64 * VISIBLE_NORM;
-            (VISIBLE_PDF_CENTER_NM + t.atanh() / VISIBLE_PDF_B_PER_NM).clamp(LAMBDA_MIN_NM, LAMBDA_MAX_NM)
-        };
-        let mut cells = [Cell::default(); VISIBLE_CELLS];
-        for (j, c) in cells.iter_mut().enumerate() {
-            let (a, b) = (if j == 0 { LAMBDA_MIN_NM } else { edge(j) }, edge(j + 1));
-            let inv_pdf = VISIBLE_CELLS as f64 * (b - a);
-            *c = Cell { lambda0: a, width: b - a, pdf: 1.0 / inv_pdf, inv_pdf };
+        let mut edge = [0.0; VISIBLE_CELLS + 1];
+        for (j, e) in edge.iter_mut().enumerate() {
+            *e = if j == 0 {
+                LAMBDA_MIN_NM
+            } else if j == VISIBLE_CELLS {
+                LAMBDA_MAX_NM
+            } else {
+                let t = VISIBLE_TANH_MIN + j as f64 / VISIBLE_CELLS as f64 * VISIBLE_NORM;
+                (VISIBLE_PDF_CENTER_NM + t.atanh() / VISIBLE_PDF_B_PER_NM).clamp(LAMBDA_MIN_NM, LAMBDA_MAX_NM)
+            };
         }
-        cells
+        VisibleTable { edge }
     })
 }
 
@@ -129,7 +153,7 @@ fn unit_interval(u: f64) -> f64 {
 /// F⁻¹(u) of the visible table at `u ∈ [0, 1]` (not NaN: callers map it to 0 first), and
 /// its cell.
 #[inline(always)]
-fn visible_at(cells: &[Cell; VISIBLE_CELLS], u: f64) -> (f64, &Cell) {
+fn visible_at(cells: &VisibleTable, u: f64) -> (f64, Cell) {
     debug_assert!(!u.is_nan());
     visible_at_cell_position(cells, (u * VISIBLE_CELLS as f64).clamp(0.0, VISIBLE_CELLS as f64))
 }
@@ -138,9 +162,9 @@ fn visible_at(cells: &[Cell; VISIBLE_CELLS], u: f64) -> (f64, &Cell) {
 /// cast takes to cell 0), and its cell: the cast is a floor there, and only its top needs
 /// a clamp. The table's λ lies in [360, 830] nm.
 #[inline(always)]
-fn visible_at_cell_position(cells: &[Cell; VISIBLE_CELLS], x: f64) -> (f64, &Cell) {
+fn visible_at_cell_position(cells: &VisibleTable, x: f64) -> (f64, Cell) {
     let j = (x as i32 as usize).min(VISIBLE_CELLS - 1);
-    let c = &cells[j];
+    let c = cells.cell(j);
     ((c.lambda0 + (x - j as f64) * c.width).min(LAMBDA_MAX_NM), c)
 }
 
@@ -150,10 +174,10 @@ fn visible_cell_of(lambda_nm: f64) -> usize {
     let u = (tanh_at(lambda_nm) - VISIBLE_TANH_MIN) / VISIBLE_NORM;
     let mut j = ((u * VISIBLE_CELLS as f64) as usize).min(VISIBLE_CELLS - 1);
     // The closed form and the table's rounded edges may disagree by one cell.
-    while j > 0 && lambda_nm < cells[j].lambda0 {
+    while j > 0 && lambda_nm < cells.edge[j] {
         j -= 1;
     }
-    while j + 1 < VISIBLE_CELLS && lambda_nm >= cells[j + 1].lambda0 {
+    while j + 1 < VISIBLE_CELLS && lambda_nm >= cells.edge[j + 1] {
         j += 1;
     }
     j
@@ -169,7 +193,7 @@ impl LambdaPdf {
         }
         match self {
             LambdaPdf::Uniform => 1.0 / RANGE_NM,
-            LambdaPdf::Visible => visible_cells()[visible_cell_of(lambda_nm)].pdf,
+            LambdaPdf::Visible => visible_cells().cell(visible_cell_of(lambda_nm)).pdf,
         }
     }
 
@@ -180,7 +204,7 @@ impl LambdaPdf {
             LambdaPdf::Uniform => (l - LAMBDA_MIN_NM) / RANGE_NM,
             LambdaPdf::Visible => {
                 let j = visible_cell_of(l);
-                let c = visible_cells()[j];
+                let c = visible_cells().cell(j);
                 ((j as f64 + ((l - c.lambda0) / c.width).clamp(0.0, 1.0)) / VISIBLE_CELLS as f64).min(1.0)
             }
         }
@@ -217,22 +241,28 @@ impl<const L: usize> SampledWavelengths<L> {
         let u = unit_interval(u);
         let inv_n = 1.0 / n as f64;
         let mut wl = Self::spectral_empty(n as u16, lane_mask(n));
-        let bound = super::importance_bound();
+        let rows = super::lane_rows();
+        // With every lane carrying (the usual case) the loop has a constant count, which
+        // the compiler unrolls.
+        let count = if n == L { L } else { n };
         match p {
             LambdaPdf::Uniform => {
-                for i in 0..n {
+                for i in 0..count {
                     let l = LAMBDA_MIN_NM + (i as f64 + u) * inv_n * RANGE_NM;
-                    wl.set_lane_in_range(i, l.min(LAMBDA_MAX_NM), 1.0 / RANGE_NM, RANGE_NM * inv_n, bound);
+                    wl.set_lane_in_range(i, l.min(LAMBDA_MAX_NM), 1.0 / RANGE_NM, RANGE_NM * inv_n, rows);
                 }
             }
             LambdaPdf::Visible => {
                 // The table is fetched once for all lanes.
                 let cells = visible_cells();
-                for i in 0..n {
-                    // (i + u)/n ∈ [0, 1] already: no clamp.
+                for i in 0..count {
+                    // (i + u)/n ∈ [0, 1] already: no clamp, and the cell is the plain
+                    // truncation.
                     let x = (i as f64 + u) * inv_n * VISIBLE_CELLS as f64;
-                    let (l, c) = visible_at_cell_position(cells, x);
-                    wl.set_lane_in_range(i, l, c.pdf, c.inv_pdf * inv_n, bound);
+                    let j = super::floor_index(x, VISIBLE_CELLS - 1);
+                    let c = cells.cell(j);
+                    let l = (c.lambda0 + (x - j as f64) * c.width).min(LAMBDA_MAX_NM);
+                    wl.set_lane_in_range(i, l, c.pdf, c.inv_pdf * inv_n, rows);
                 }
             }
         }
@@ -283,9 +313,10 @@ mod tests {
             VISIBLE_PDF_B_PER_NM / (VISIBLE_NORM * c * c)
         };
         let cells = visible_cells();
-        assert_eq!(cells[0].lambda0, LAMBDA_MIN_NM);
-        assert!((cells[VISIBLE_CELLS - 1].lambda0 + cells[VISIBLE_CELLS - 1].width - LAMBDA_MAX_NM).abs() < 1e-12);
-        for (j, c) in cells.iter().enumerate() {
+        assert_eq!(cells.cell(0).lambda0, LAMBDA_MIN_NM);
+        let last = cells.cell(VISIBLE_CELLS - 1);
+        assert!((last.lambda0 + last.width - LAMBDA_MAX_NM).abs() < 1e-12);
+        for (j, c) in cells.cells().enumerate() {
             // The CDF at the cell edges is the closed form's: j/C.
             assert!((closed_cdf(c.lambda0) - j as f64 / VISIBLE_CELLS as f64).abs() < 1e-13, "{j}");
             // The cell's density is the closed form's mean, within p''/(24p)·w² ≤ B²w²/6
@@ -362,7 +393,7 @@ mod tests {
             // for the visible density) of the density at the piece's middle times its width.
             let pieces: Vec<(f64, f64)> = match p {
                 LambdaPdf::Uniform => vec![(LAMBDA_MIN_NM, RANGE_NM)],
-                LambdaPdf::Visible => visible_cells().iter().map(|c| (c.lambda0, c.width)).collect(),
+                LambdaPdf::Visible => visible_cells().cells().map(|c| (c.lambda0, c.width)).collect(),
             };
             let integral: f64 = pieces.iter().map(|&(a, w)| p.pdf(a + 0.5 * w) * w).sum();
             assert!((integral - 1.0).abs() < 1e-12, "{p:?}: {integral}");

@@ -79,10 +79,10 @@ impl<const L: usize> SampledWavelengths<L> {
     pub(crate) fn from_lambdas(lambda_nm: [f64; L], pdf: [f64; L], inv_pdf: [f64; L], mask: u64) -> Self {
         let lanes = pdf.iter().map(|&p| (p > 0.0) as u16).sum::<u16>();
         let mut wl = Self::spectral_empty(lanes, mask);
-        let bound = importance_bound();
+        let rows = lane_rows();
         let inv_n = 1.0 / lanes.max(1) as f64;
         for i in 0..L {
-            wl.set_lane(i, lambda_nm[i], pdf[i], inv_pdf[i] * inv_n, bound);
+            wl.set_lane(i, lambda_nm[i], pdf[i], inv_pdf[i] * inv_n, rows);
         }
         wl
     }
@@ -104,14 +104,21 @@ impl<const L: usize> SampledWavelengths<L> {
     }
 
     /// Lane `i` at `lambda_nm` with density `pdf`, and 1/(pdf·n) for its importance, n
-    /// the carrying lanes (`importance_bound` interpolated at the lane's knot).
+    /// the carrying lanes (the bound of [`LaneRow`] interpolated at the lane's knot).
     #[inline(always)]
-    pub(crate) fn set_lane(&mut self, i: usize, lambda_nm: f64, pdf: f64, inv_pdf_n: f64, bound: &[f64; DENSE_ROWS]) {
+    pub(crate) fn set_lane(
+        &mut self,
+        i: usize,
+        lambda_nm: f64,
+        pdf: f64,
+        inv_pdf_n: f64,
+        rows: &[LaneRow; DENSE_ROWS],
+    ) {
         // x ∈ [0, 470] (NaN → 0 by the cast); the cast to i32, cheaper than to usize
         // on x86-64, is a floor there.
         let x = (lambda_nm - LAMBDA_MIN_NM).clamp(0.0, LAMBDA_MAX_NM - LAMBDA_MIN_NM);
         let k = ((x as i32).max(0) as usize).min(DENSE_ROWS - 2);
-        self.store_lane(i, lambda_nm, pdf, x, k, inv_pdf_n, bound);
+        self.store_lane(i, lambda_nm, pdf, x, k, inv_pdf_n, rows);
     }
 
     /// `set_lane` for a wavelength known to lie in [360, 830] nm (not NaN): the same
@@ -123,12 +130,12 @@ impl<const L: usize> SampledWavelengths<L> {
         lambda_nm: f64,
         pdf: f64,
         inv_pdf_n: f64,
-        bound: &[f64; DENSE_ROWS],
+        rows: &[LaneRow; DENSE_ROWS],
     ) {
         debug_assert!((LAMBDA_MIN_NM..=LAMBDA_MAX_NM).contains(&lambda_nm));
         let x = lambda_nm - LAMBDA_MIN_NM;
-        let k = (x as i32 as usize).min(DENSE_ROWS - 2);
-        self.store_lane(i, lambda_nm, pdf, x, k, inv_pdf_n, bound);
+        let k = floor_index(x, DENSE_ROWS - 2);
+        self.store_lane(i, lambda_nm, pdf, x, k, inv_pdf_n, rows);
     }
 
     /// The lane's fields from its offset x = λ − 360 nm and the row k below it.
@@ -142,14 +149,15 @@ impl<const L: usize> SampledWavelengths<L> {
         x: f64,
         k: usize,
         inv_pdf_n: f64,
-        bound: &[f64; DENSE_ROWS],
+        rows: &[LaneRow; DENSE_ROWS],
     ) {
         let f = x - k as f64;
         self.lambda_nm[i] = lambda_nm;
         self.pdf[i] = pdf;
         self.knot[i] = k as u16;
         self.frac[i] = f;
-        self.imp[i] = (bound[k] + (bound[k + 1] - bound[k]) * f) * inv_pdf_n;
+        let (b0, b1) = (rows[k].bound, rows[k + 1].bound);
+        self.imp[i] = (b0 + (b1 - b0) * f) * inv_pdf_n;
     }
 
     /// Lanes for RGB mode (`L` must be 3).
@@ -157,9 +165,9 @@ impl<const L: usize> SampledWavelengths<L> {
         debug_assert_eq!(L, 3);
         // Knots as for a spectral lane; every RGB lane has importance 1.
         let mut wl = Self::spectral_empty(L as u16, lane_mask(L));
-        let bound = importance_bound();
+        let rows = lane_rows();
         for (i, &l) in RGB_LANE_LAMBDA_NM.iter().enumerate().take(L) {
-            wl.set_lane(i, l, 1.0, 0.0, bound);
+            wl.set_lane(i, l, 1.0, 0.0, rows);
         }
         wl.mode = Mode::Rgb;
         wl.imp = [1.0; L];
@@ -210,7 +218,7 @@ impl<const L: usize> SampledWavelengths<L> {
 
     /// Per lane, an upper bound on how much one unit of the lane's radiance moves any
     /// linear sRGB channel of the pixel sample: 1 for RGB lanes; for a wavelength λ,
-    /// b(λ)/(p(λ)·n) with n the carrying lanes and b the bound of `importance_bound`
+    /// b(λ)/(p(λ)·n) with n the carrying lanes and b the bound of [`LaneRow`]
     /// interpolated between the 1 nm rows. 0 for padding lanes.
     #[inline]
     pub fn importance(&self) -> [f64; L] {
@@ -235,23 +243,51 @@ impl<const L: usize> SampledWavelengths<L> {
     }
 }
 
-/// Per 1 nm row k, max_j Σ_c |M_jc|·c̄_c(λ_k): how much a unit of radiance at that
-/// wavelength moves any linear sRGB channel (M the XYZ → sRGB matrix, c̄ the CIE 1931
-/// functions). Each channel's bound is linear in c̄ and their maximum is convex, so the
-/// linear interpolation of the rows bounds it from above between rows too.
-pub(crate) fn importance_bound() -> &'static [f64; DENSE_ROWS] {
-    static B: std::sync::OnceLock<[f64; DENSE_ROWS]> = std::sync::OnceLock::new();
+/// What a lane needs of the 1 nm row k (λ = 360 + k nm), in one 32-byte record so that
+/// two rows share a cache line and the packet's draw and the film's projection of the
+/// same lane read the same lines: the CIE 1931 functions x̄, ȳ, z̄ (as `cie::cmf_row`) and
+/// the importance bound, max_j Σ_c |M_jc|·c̄_c(λ_k): how much a unit of radiance at that
+/// wavelength moves any linear sRGB channel (M the XYZ → sRGB matrix). Each channel's
+/// bound is linear in c̄ and their maximum is convex, so the linear interpolation of the
+/// rows bounds it from above between rows too. (In separate tables the two lookups took
+/// 579 K first-level read misses in cachegrind, whitted1980 at 160×120; merged, 378 K.)
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(32))]
+pub(crate) struct LaneRow {
+    /// x̄, ȳ, z̄ at the row.
+    pub xyz: [f64; 3],
+    /// The importance bound at the row.
+    pub bound: f64,
+}
+
+/// The rows of [`LaneRow`], 360..=830 nm.
+pub(crate) fn lane_rows() -> &'static [LaneRow; DENSE_ROWS] {
+    static B: std::sync::OnceLock<[LaneRow; DENSE_ROWS]> = std::sync::OnceLock::new();
     B.get_or_init(|| {
-        let mut b = [0.0; DENSE_ROWS];
-        for (k, v) in b.iter_mut().enumerate() {
+        let mut rows = [LaneRow::default(); DENSE_ROWS];
+        for (k, r) in rows.iter_mut().enumerate() {
             let c = cie::cmf_row(k);
-            *v = color::XYZ_TO_SRGB
+            r.xyz = c;
+            r.bound = color::XYZ_TO_SRGB
                 .iter()
-                .map(|r| r[0].abs() * c[0] + r[1].abs() * c[1] + r[2].abs() * c[2])
+                .map(|m| m[0].abs() * c[0] + m[1].abs() * c[1] + m[2].abs() * c[2])
                 .fold(0.0, f64::max);
         }
-        b
+        rows
     })
+}
+
+/// ⌊x⌋ as an index, at most `max`, for an `x` known to lie in [0, 2³¹) (not NaN): the
+/// truncation without the saturating cast's NaN and range fix-ups, which are a third of
+/// the instructions of drawing a lane. Callers derive `x` from values clamped to a
+/// table's range.
+#[inline(always)]
+pub(crate) fn floor_index(x: f64, max: usize) -> usize {
+    debug_assert!((0.0..2147483648.0).contains(&x), "{x}");
+    // SAFETY: x is finite and in [0, 2³¹) (the callers' invariant, asserted in debug
+    // builds), so its truncation is an i32 and `to_int_unchecked` is defined.
+    let t = unsafe { x.to_int_unchecked::<i32>() };
+    (t as usize).min(max)
 }
 
 /// The mask with the lowest `n` bits set.
