@@ -23,7 +23,7 @@
 //! p(λ) ∝ 1/cosh²(0.0072·(λ − 538 nm)), normalised here over 360–830 nm (pbrt's 0.0039398),
 //! tabulated: its inverse CDF is the closed form (atanh) at u = j/1024 and linear in
 //! between, so the density is constant on each of the 1024 cells, equal to the closed
-//! form's mean there, and drawing a lane costs one table read instead of an atanh.
+//! form's mean there, and drawing a lane costs two adjacent table reads instead of an atanh.
 
 use super::{lane_mask, SampledWavelengths, LAMBDA_MAX_NM, LAMBDA_MIN_NM};
 use std::sync::OnceLock;
