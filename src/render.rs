@@ -96,6 +96,21 @@ pub fn packet<const L: usize>(mode: Mode, n: usize, u: f64, strategy: Wavelength
     }
 }
 
+/// `packet` redrawn in place for sample `u`: an RGB packet is the same for every sample and
+/// stays as it is.
+#[inline(always)]
+pub fn repacket<const L: usize>(
+    wl: &mut SampledWavelengths<L>,
+    mode: Mode,
+    n: usize,
+    u: f64,
+    strategy: WavelengthSampling,
+) {
+    if mode == Mode::Spectral {
+        wl.resample(n, u, strategy);
+    }
+}
+
 /// Radiance of a packet as linear sRGB (spectral: projected on the CIE functions).
 #[inline]
 pub fn to_linear_srgb<const L: usize>(wl: &SampledWavelengths<L>, l: &crate::spectrum::SampledSpectrum<L>) -> [f64; 3] {
@@ -149,6 +164,8 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
         .map(|ti| {
             let (tx, ty) = (ti % tiles_x, ti / tiles_x);
             let mut tracer = Whitted::new(scene, NoTree);
+            // One packet per tile, redrawn in place for every sample.
+            let mut wl = packet::<L>(mode, n, 0.5, s.wavelength_sampling);
             let mut out = Vec::with_capacity((TILE * TILE) as usize);
             for y in ty * TILE..((ty + 1) * TILE).min(h) {
                 for x in tx * TILE..((tx + 1) * TILE).min(w) {
@@ -172,7 +189,7 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
                             Placement::Hero if mode == Mode::Spectral => hero_rng.next_f64(),
                             _ => (u0 + k as f64 / s.spp.max(1) as f64).fract(),
                         };
-                        let wl = packet::<L>(mode, n, u, s.wavelength_sampling);
+                        repacket(&mut wl, mode, n, u, s.wavelength_sampling);
                         let rgb = match scene.camera.ray(px, py, w, h) {
                             Some(ray) => to_linear_srgb(&wl, &tracer.radiance(&ray, &wl)),
                             None => to_linear_srgb(&wl, &scene.settings.background.sample(&wl)),

@@ -231,16 +231,29 @@ impl LambdaPdf {
 }
 
 impl<const L: usize> SampledWavelengths<L> {
-    /// The stratified packet of `n ≤ L` lanes at offset `u`. Every lane below n has a
-    /// non-zero density, so the packet carries n lanes; each is written into the packet in
-    /// one pass (lanes n..L stay padding), with the values `from_lambdas` gives.
+    /// The stratified packet of `n ≤ L` lanes at offset `u`: lanes n..L are padding.
     #[inline(always)]
     fn stratified_in(n: usize, u: f64, p: LambdaPdf) -> Self {
+        let mut wl = Self::spectral_empty(n as u16, lane_mask(n));
+        wl.fill_stratified(n, u, p);
+        wl
+    }
+
+    /// Every field of this packet rewritten in place as the stratified packet of `n ≤ L`
+    /// lanes at offset `u`. Every lane below n has a non-zero density, so the packet
+    /// carries n lanes; each is written in one pass, with the values `from_lambdas`
+    /// gives, and lanes n..L are padding as in `spectral_empty`. In place, the render
+    /// loop's packet is neither built in a temporary and copied (288 bytes for eight
+    /// lanes, a `memcpy` call a sample) nor cleared before it is filled.
+    #[inline(always)]
+    fn fill_stratified(&mut self, n: usize, u: f64, p: LambdaPdf) {
         // u in [0, 1] once (NaN → 0), so that each lane's position (i + u)/n lies in
         // [0, 1] without a clamp of its own.
         let u = unit_interval(u);
         let inv_n = 1.0 / n as f64;
-        let mut wl = Self::spectral_empty(n as u16, lane_mask(n));
+        self.mask = lane_mask(n);
+        self.mode = super::Mode::Spectral;
+        self.lanes = n as u16;
         let rows = super::lane_rows();
         // With every lane carrying (the usual case) the loop has a constant count, which
         // the compiler unrolls.
@@ -249,7 +262,7 @@ impl<const L: usize> SampledWavelengths<L> {
             LambdaPdf::Uniform => {
                 for i in 0..count {
                     let l = LAMBDA_MIN_NM + (i as f64 + u) * inv_n * RANGE_NM;
-                    wl.set_lane_in_range(i, l.min(LAMBDA_MAX_NM), 1.0 / RANGE_NM, RANGE_NM * inv_n, rows);
+                    self.set_lane_in_range(i, l.min(LAMBDA_MAX_NM), 1.0 / RANGE_NM, RANGE_NM * inv_n, rows);
                 }
             }
             LambdaPdf::Visible => {
@@ -262,11 +275,24 @@ impl<const L: usize> SampledWavelengths<L> {
                     let j = super::floor_index(x, VISIBLE_CELLS - 1);
                     let c = cells.cell(j);
                     let l = (c.lambda0 + (x - j as f64) * c.width).min(LAMBDA_MAX_NM);
-                    wl.set_lane_in_range(i, l, c.pdf, c.inv_pdf * inv_n, rows);
+                    self.set_lane_in_range(i, l, c.pdf, c.inv_pdf * inv_n, rows);
                 }
             }
         }
-        wl
+        for i in count..L {
+            self.set_padding(i);
+        }
+    }
+
+    /// This packet redrawn in place as [`SampledWavelengths::sample`] would return it.
+    #[inline(always)]
+    pub fn resample(&mut self, n: usize, u: f64, strategy: WavelengthSampling) {
+        debug_assert!(n >= 1 && n <= L && L <= 64);
+        match strategy.placement {
+            Placement::Fixed => self.fill_stratified(n.min(L), 0.5, strategy.pdf),
+            Placement::Stratified => self.fill_stratified(n.min(L), u, strategy.pdf),
+            Placement::Hero => *self = Self::sample(n, u, strategy),
+        }
     }
 
     /// `n` lanes by `strategy` from the sample's random number `u ∈ [0, 1)` (ignored by
@@ -495,6 +521,30 @@ mod tests {
                 assert_eq!(SampledWavelengths::<16>::sample(n, u, *s), through_from_lambdas::<16>(n, u, *s));
             }
         }
+    }
+
+    #[test]
+    fn a_packet_redrawn_in_place_is_the_packet_drawn_afresh() {
+        // The render loop keeps one packet per tile and redraws it for every sample: after
+        // any earlier draw (more lanes, fewer, another strategy) it must equal, field for
+        // field, the packet `sample` returns, padding lanes included.
+        let mut rng = Rng::for_pixel(7, 3);
+        let mut wl = SampledWavelengths::<8>::sample(8, 0.3, ALL[3]);
+        for _ in 0..200 {
+            let s = ALL[(rng.next_f64() * ALL.len() as f64) as usize];
+            let n = 1 + (rng.next_f64() * 8.0) as usize;
+            let u = rng.next_f64();
+            wl.resample(n, u, s);
+            assert_eq!(wl, SampledWavelengths::<8>::sample(n, u, s), "{s:?} n = {n} u = {u}");
+        }
+        // Above all from eight lanes to three: lanes 3..8 are padding again.
+        wl.resample(8, 0.9, ALL[3]);
+        wl.resample(3, 0.2, ALL[3]);
+        assert_eq!((wl.lanes, wl.mask), (3, 0b111));
+        assert_eq!(
+            (&wl.pdf[3..], &wl.imp[3..], &wl.lambda_nm[3..]),
+            (&[0.0; 5][..], &[0.0; 5][..], &[LAMBDA_MIN_NM; 5][..])
+        );
     }
 
     #[test]

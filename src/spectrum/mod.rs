@@ -103,6 +103,17 @@ impl<const L: usize> SampledWavelengths<L> {
         }
     }
 
+    /// Lane `i` as padding: 360 nm, zero density, importance and fraction, as in
+    /// `spectral_empty`.
+    #[inline(always)]
+    pub(crate) fn set_padding(&mut self, i: usize) {
+        self.lambda_nm[i] = LAMBDA_MIN_NM;
+        self.pdf[i] = 0.0;
+        self.knot[i] = 0;
+        self.frac[i] = 0.0;
+        self.imp[i] = 0.0;
+    }
+
     /// Lane `i` at `lambda_nm` with density `pdf`, and 1/(pdf·n) for its importance, n
     /// the carrying lanes (the bound of [`LaneRow`] interpolated at the lane's knot).
     #[inline(always)]
