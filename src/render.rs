@@ -96,18 +96,20 @@ pub fn packet<const L: usize>(mode: Mode, n: usize, u: f64, strategy: Wavelength
     }
 }
 
-/// `packet` redrawn in place for sample `u`: an RGB packet is the same for every sample and
-/// stays as it is.
+/// `packet` redrawn in place for sample `u`, with its lanes' CIE functions in `cmf` for
+/// [`to_linear_srgb_with`]: an RGB packet is the same for every sample and stays as it is
+/// (and needs no `cmf`).
 #[inline(always)]
 pub fn repacket<const L: usize>(
     wl: &mut SampledWavelengths<L>,
+    cmf: &mut [[f64; 3]; L],
     mode: Mode,
     n: usize,
     u: f64,
     strategy: WavelengthSampling,
 ) {
     if mode == Mode::Spectral {
-        wl.resample(n, u, strategy);
+        wl.resample_with_cmf(n, u, strategy, cmf);
     }
 }
 
@@ -116,27 +118,22 @@ pub fn repacket<const L: usize>(
 pub fn to_linear_srgb<const L: usize>(wl: &SampledWavelengths<L>, l: &crate::spectrum::SampledSpectrum<L>) -> [f64; 3] {
     match wl.mode {
         Mode::Rgb => [fp::sanitize(l[0]), fp::sanitize(l[1]), fp::sanitize(l[2])],
-        Mode::Spectral => {
-            let n = wl.carrying() as f64;
-            // A fixed-size table: with the knot clamped, neither row needs a bounds check.
-            // The lane rows hold the CIE 1931 functions beside the importance bound the
-            // packet's draw read: the same cache lines.
-            let rows = crate::spectrum::lane_rows();
-            let mut xyz = [0.0; 3];
-            for i in 0..L {
-                if wl.pdf[i] > 0.0 {
-                    let k = (wl.knot[i] as usize).min(crate::spectrum::DENSE_ROWS - 2);
-                    let (a, b) = (rows[k].xyz, rows[k + 1].xyz);
-                    let f = wl.frac[i];
-                    let c = [a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f, a[2] + (b[2] - a[2]) * f];
-                    let w = fp::sanitize(l[i]) / (wl.pdf[i] * n);
-                    xyz[0] += w * c[0];
-                    xyz[1] += w * c[1];
-                    xyz[2] += w * c[2];
-                }
-            }
-            color::xyz_to_linear_srgb(xyz)
-        }
+        Mode::Spectral => to_linear_srgb_with(wl, l, &crate::spectrum::lane_cmf(wl)),
+    }
+}
+
+/// `to_linear_srgb` with the packet's CIE functions already found (`repacket` finds them
+/// as it draws the lanes, from the 1 nm rows it reads for their importance): the same
+/// numbers, bit for bit, without a second walk of the rows.
+#[inline]
+pub fn to_linear_srgb_with<const L: usize>(
+    wl: &SampledWavelengths<L>,
+    l: &crate::spectrum::SampledSpectrum<L>,
+    cmf: &[[f64; 3]; L],
+) -> [f64; 3] {
+    match wl.mode {
+        Mode::Rgb => [fp::sanitize(l[0]), fp::sanitize(l[1]), fp::sanitize(l[2])],
+        Mode::Spectral => color::xyz_to_linear_srgb(crate::spectrum::project_lanes(wl, l, cmf)),
     }
 }
 
@@ -166,6 +163,7 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
             let mut tracer = Whitted::new(scene, NoTree);
             // One packet per tile, redrawn in place for every sample.
             let mut wl = packet::<L>(mode, n, 0.5, s.wavelength_sampling);
+            let mut cmf = [[0.0; 3]; L];
             let mut out = Vec::with_capacity((TILE * TILE) as usize);
             for y in ty * TILE..((ty + 1) * TILE).min(h) {
                 for x in tx * TILE..((tx + 1) * TILE).min(w) {
@@ -189,10 +187,10 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
                             Placement::Hero if mode == Mode::Spectral => hero_rng.next_f64(),
                             _ => (u0 + k as f64 / s.spp.max(1) as f64).fract(),
                         };
-                        repacket(&mut wl, mode, n, u, s.wavelength_sampling);
+                        repacket(&mut wl, &mut cmf, mode, n, u, s.wavelength_sampling);
                         let rgb = match scene.camera.ray(px, py, w, h) {
-                            Some(ray) => to_linear_srgb(&wl, &tracer.radiance(&ray, &wl)),
-                            None => to_linear_srgb(&wl, &scene.settings.background.sample(&wl)),
+                            Some(ray) => to_linear_srgb_with(&wl, &tracer.radiance(&ray, &wl), &cmf),
+                            None => to_linear_srgb_with(&wl, &scene.settings.background.sample(&wl), &cmf),
                         };
                         for c in 0..3 {
                             acc[c] += rgb[c];

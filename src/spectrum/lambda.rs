@@ -235,7 +235,7 @@ impl<const L: usize> SampledWavelengths<L> {
     #[inline(always)]
     fn stratified_in(n: usize, u: f64, p: LambdaPdf) -> Self {
         let mut wl = Self::spectral_empty(n as u16, lane_mask(n));
-        wl.fill_stratified(n, u, p);
+        wl.fill_stratified::<false>(n, u, p, &mut [[0.0; 3]; L]);
         wl
     }
 
@@ -245,8 +245,12 @@ impl<const L: usize> SampledWavelengths<L> {
     /// gives, and lanes n..L are padding as in `spectral_empty`. In place, the render
     /// loop's packet is neither built in a temporary and copied (288 bytes for eight
     /// lanes, a `memcpy` call a sample) nor cleared before it is filled.
+    ///
+    /// With `CMF`, `cmf` receives each carrying lane's CIE 1931 functions as
+    /// [`super::lane_cmf`] finds them, read from the rows the lane's importance bound was
+    /// just read from (padding lanes' entries are left as they are).
     #[inline(always)]
-    fn fill_stratified(&mut self, n: usize, u: f64, p: LambdaPdf) {
+    fn fill_stratified<const CMF: bool>(&mut self, n: usize, u: f64, p: LambdaPdf, cmf: &mut [[f64; 3]; L]) {
         // u in [0, 1] once (NaN → 0), so that each lane's position (i + u)/n lies in
         // [0, 1] without a clamp of its own.
         let u = unit_interval(u);
@@ -263,6 +267,9 @@ impl<const L: usize> SampledWavelengths<L> {
                 for i in 0..count {
                     let l = LAMBDA_MIN_NM + (i as f64 + u) * inv_n * RANGE_NM;
                     self.set_lane_in_range(i, l.min(LAMBDA_MAX_NM), 1.0 / RANGE_NM, RANGE_NM * inv_n, rows);
+                    if CMF {
+                        cmf[i] = super::row_cmf(rows, self.knot[i], self.frac[i]);
+                    }
                 }
             }
             LambdaPdf::Visible => {
@@ -276,6 +283,9 @@ impl<const L: usize> SampledWavelengths<L> {
                     let c = cells.cell(j);
                     let l = (c.lambda0 + (x - j as f64) * c.width).min(LAMBDA_MAX_NM);
                     self.set_lane_in_range(i, l, c.pdf, c.inv_pdf * inv_n, rows);
+                    if CMF {
+                        cmf[i] = super::row_cmf(rows, self.knot[i], self.frac[i]);
+                    }
                 }
             }
         }
@@ -287,11 +297,35 @@ impl<const L: usize> SampledWavelengths<L> {
     /// This packet redrawn in place as [`SampledWavelengths::sample`] would return it.
     #[inline(always)]
     pub fn resample(&mut self, n: usize, u: f64, strategy: WavelengthSampling) {
+        self.resample_into::<false>(n, u, strategy, &mut [[0.0; 3]; L]);
+    }
+
+    /// `resample`, and `cmf` set to [`super::lane_cmf`] of the new packet for its carrying
+    /// lanes (the film's weights, found while the draw has the lanes' 1 nm rows at hand;
+    /// see [`super::project_lanes`]).
+    #[inline(always)]
+    pub fn resample_with_cmf(&mut self, n: usize, u: f64, strategy: WavelengthSampling, cmf: &mut [[f64; 3]; L]) {
+        self.resample_into::<true>(n, u, strategy, cmf);
+    }
+
+    #[inline(always)]
+    fn resample_into<const CMF: bool>(
+        &mut self,
+        n: usize,
+        u: f64,
+        strategy: WavelengthSampling,
+        cmf: &mut [[f64; 3]; L],
+    ) {
         debug_assert!(n >= 1 && n <= L && L <= 64);
         match strategy.placement {
-            Placement::Fixed => self.fill_stratified(n.min(L), 0.5, strategy.pdf),
-            Placement::Stratified => self.fill_stratified(n.min(L), u, strategy.pdf),
-            Placement::Hero => *self = Self::sample(n, u, strategy),
+            Placement::Fixed => self.fill_stratified::<CMF>(n.min(L), 0.5, strategy.pdf, cmf),
+            Placement::Stratified => self.fill_stratified::<CMF>(n.min(L), u, strategy.pdf, cmf),
+            Placement::Hero => {
+                *self = Self::sample(n, u, strategy);
+                if CMF {
+                    *cmf = super::lane_cmf(self);
+                }
+            }
         }
     }
 
@@ -536,6 +570,13 @@ mod tests {
             let u = rng.next_f64();
             wl.resample(n, u, s);
             assert_eq!(wl, SampledWavelengths::<8>::sample(n, u, s), "{s:?} n = {n} u = {u}");
+            // And drawn with the film's CIE functions: the same packet, and for every
+            // carrying lane the functions the film would look up itself, to the bit.
+            let mut cmf = [[-1.0; 3]; 8];
+            let mut again = SampledWavelengths::<8>::sample(8, 0.6, ALL[1]);
+            again.resample_with_cmf(n, u, s, &mut cmf);
+            assert_eq!(again, wl);
+            assert_eq!(cmf[..n], crate::spectrum::lane_cmf(&wl)[..n], "{s:?} n = {n} u = {u}");
         }
         // Above all from eight lanes to three: lanes 3..8 are padding again.
         wl.resample(8, 0.9, ALL[3]);

@@ -271,6 +271,45 @@ pub(crate) struct LaneRow {
     pub bound: f64,
 }
 
+/// x̄, ȳ, z̄ at the knot and fraction of a lane: the 1 nm rows `knot` and `knot + 1`
+/// interpolated linearly (the knot clamped to the table, as every lookup does).
+#[inline(always)]
+pub(crate) fn row_cmf(rows: &[LaneRow; DENSE_ROWS], knot: u16, frac: f64) -> [f64; 3] {
+    let k = (knot as usize).min(DENSE_ROWS - 2);
+    let (a, b) = (rows[k].xyz, rows[k + 1].xyz);
+    [a[0] + (b[0] - a[0]) * frac, a[1] + (b[1] - a[1]) * frac, a[2] + (b[2] - a[2]) * frac]
+}
+
+/// Per lane of a packet, the CIE 1931 functions at its wavelength (padding lanes
+/// included): what the film weighs the lane's radiance by.
+pub fn lane_cmf<const L: usize>(wl: &SampledWavelengths<L>) -> [[f64; 3]; L] {
+    let rows = lane_rows();
+    std::array::from_fn(|i| row_cmf(rows, wl.knot[i], wl.frac[i]))
+}
+
+/// XYZ of a spectral packet's radiance `l`, given its lanes' CIE functions `cmf`
+/// ([`lane_cmf`], or as a redraw found them): Σ over carrying lanes of
+/// sanitize(Lᵢ)/(pᵢ·n) · c̄(λᵢ), n the carrying lanes. Lanes of zero density are skipped.
+#[inline(always)]
+pub fn project_lanes<const L: usize>(
+    wl: &SampledWavelengths<L>,
+    l: &SampledSpectrum<L>,
+    cmf: &[[f64; 3]; L],
+) -> [f64; 3] {
+    let n = wl.carrying() as f64;
+    let mut xyz = [0.0; 3];
+    for i in 0..L {
+        if wl.pdf[i] > 0.0 {
+            let c = cmf[i];
+            let w = crate::math::fp::sanitize(l[i]) / (wl.pdf[i] * n);
+            xyz[0] += w * c[0];
+            xyz[1] += w * c[1];
+            xyz[2] += w * c[2];
+        }
+    }
+    xyz
+}
+
 /// The rows of [`LaneRow`], 360..=830 nm.
 pub(crate) fn lane_rows() -> &'static [LaneRow; DENSE_ROWS] {
     static B: std::sync::OnceLock<[LaneRow; DENSE_ROWS]> = std::sync::OnceLock::new();
