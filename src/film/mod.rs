@@ -156,12 +156,21 @@ impl Image {
     }
 
     fn write_exr(&self, tmp: &Path) -> std::result::Result<(), String> {
+        use exr::prelude::{Encoding, Image as ExrImage, LineOrder, SpecificChannels, Vec2, WritableImage};
         let w = self.width as usize;
-        exr::prelude::write_rgb_file(tmp, w, self.height as usize, |x, y| {
+        let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
             let p = self.pixels[y * w + x];
             (p[0], p[1], p[2])
-        })
-        .map_err(|e| e.to_string())
+        });
+        // The crate's default encoding (RLE, 64×64 tiles) with the blocks in increasing
+        // order: by default their order is unspecified, and the parallel compressor writes
+        // them as its threads finish, so the same pixels gave different bytes from run to
+        // run.
+        let encoding = Encoding { line_order: LineOrder::Increasing, ..Encoding::FAST_LOSSLESS };
+        ExrImage::from_encoded_channels((w, self.height as usize), encoding, channels)
+            .write()
+            .to_file(tmp)
+            .map_err(|e| e.to_string())
     }
 }
 
@@ -229,6 +238,36 @@ mod tests {
         // 0.18 → 0.4614 → 118; 0.5 → 0.7354 → 188.
         assert_eq!(&b[3..6], &[118, 188, 0]);
         assert_eq!(b[7], 10); // 0.0404 · 255 = 10.3
+    }
+
+    #[test]
+    fn exr_bytes_depend_on_the_pixels_only() {
+        // Many tiles, so that the writer compresses in parallel: its blocks must still be
+        // in increasing order (the header says so), and two writes of the same pixels the
+        // same bytes. With the crate's unspecified order the blocks came in the order the
+        // compressing threads finished.
+        let dir = tempfile::tempdir().unwrap();
+        let (w, h) = (640u32, 480u32);
+        let pixels =
+            (0..w * h).map(|i| [(i % 7) as f32 * 0.1, (i % 13) as f32 * 0.05, (i / w) as f32 / h as f32]).collect();
+        let img = Image { width: w, height: h, pixels };
+        let (a, b) = (dir.path().join("a.exr"), dir.path().join("b.exr"));
+        img.write(&a).unwrap();
+        let meta = exr::meta::MetaData::read_from_file(&a, false).unwrap();
+        assert_eq!(meta.headers[0].line_order, exr::meta::attribute::LineOrder::Increasing);
+        for _ in 0..4 {
+            img.write(&b).unwrap();
+            assert!(std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap());
+        }
+        let back = exr::prelude::read_first_rgba_layer_from_file(
+            &a,
+            |r, _| vec![[0.0f32; 3]; r.width() * r.height()],
+            move |px: &mut Vec<[f32; 3]>, p: exr::prelude::Vec2<usize>, (r, g, b, _): (f32, f32, f32, f32)| {
+                px[p.y() * w as usize + p.x()] = [r, g, b]
+            },
+        )
+        .unwrap();
+        assert!(back.layer_data.channel_data.pixels == img.pixels);
     }
 
     #[test]
