@@ -158,12 +158,12 @@ fn visible_at(cells: &VisibleTable, u: f64) -> (f64, Cell) {
     visible_at_cell_position(cells, (u * VISIBLE_CELLS as f64).clamp(0.0, VISIBLE_CELLS as f64))
 }
 
-/// F⁻¹ of the visible table at the cell position `x = C·u ∈ [0, C]` (or NaN, which the
-/// cast takes to cell 0), and its cell: the cast is a floor there, and only its top needs
-/// a clamp. The table's λ lies in [360, 830] nm.
+/// F⁻¹ of the visible table at the cell position `x = C·u ∈ [0, C]` (not NaN: both
+/// callers derive it from a `u` already in [0, 1]), and its cell: the truncation is a
+/// floor there, and only its top needs a clamp. The table's λ lies in [360, 830] nm.
 #[inline(always)]
 fn visible_at_cell_position(cells: &VisibleTable, x: f64) -> (f64, Cell) {
-    let j = (x as i32 as usize).min(VISIBLE_CELLS - 1);
+    let j = super::floor_index(x, VISIBLE_CELLS - 1);
     let c = cells.cell(j);
     ((c.lambda0 + (x - j as f64) * c.width).min(LAMBDA_MAX_NM), c)
 }
@@ -259,12 +259,9 @@ impl<const L: usize> SampledWavelengths<L> {
         self.mode = super::Mode::Spectral;
         self.lanes = n as u16;
         let rows = super::lane_rows();
-        // With every lane carrying (the usual case) the loop has a constant count, which
-        // the compiler unrolls.
-        let count = if n == L { L } else { n };
         match p {
             LambdaPdf::Uniform => {
-                for i in 0..count {
+                for i in 0..n {
                     let l = LAMBDA_MIN_NM + (i as f64 + u) * inv_n * RANGE_NM;
                     self.set_lane_in_range(i, l.min(LAMBDA_MAX_NM), 1.0 / RANGE_NM, RANGE_NM * inv_n, rows);
                     if CMF {
@@ -275,13 +272,10 @@ impl<const L: usize> SampledWavelengths<L> {
             LambdaPdf::Visible => {
                 // The table is fetched once for all lanes.
                 let cells = visible_cells();
-                for i in 0..count {
-                    // (i + u)/n ∈ [0, 1] already: no clamp, and the cell is the plain
-                    // truncation.
+                for i in 0..n {
+                    // (i + u)/n ∈ [0, 1] already: no clamp.
                     let x = (i as f64 + u) * inv_n * VISIBLE_CELLS as f64;
-                    let j = super::floor_index(x, VISIBLE_CELLS - 1);
-                    let c = cells.cell(j);
-                    let l = (c.lambda0 + (x - j as f64) * c.width).min(LAMBDA_MAX_NM);
+                    let (l, c) = visible_at_cell_position(cells, x);
                     self.set_lane_in_range(i, l, c.pdf, c.inv_pdf * inv_n, rows);
                     if CMF {
                         cmf[i] = super::row_cmf(rows, self.knot[i], self.frac[i]);
@@ -289,7 +283,7 @@ impl<const L: usize> SampledWavelengths<L> {
                 }
             }
         }
-        for i in count..L {
+        for i in n..L {
             self.set_padding(i);
         }
     }

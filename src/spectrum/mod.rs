@@ -328,9 +328,9 @@ pub(crate) fn lane_rows() -> &'static [LaneRow; DENSE_ROWS] {
 }
 
 /// ⌊x⌋ as an index, at most `max`, for an `x` known to lie in [0, 2³¹) (not NaN): the
-/// truncation without the saturating cast's NaN and range fix-ups, which are a third of
-/// the instructions of drawing a lane. Callers derive `x` from values clamped to a
-/// table's range.
+/// truncation without the saturating cast's NaN and range fix-ups (about 12 instructions
+/// a lane: whitted1980 at 160×120 went from 395.2 M to 388.0 M). Callers derive `x` from
+/// values clamped to a table's range.
 #[inline(always)]
 pub(crate) fn floor_index(x: f64, max: usize) -> usize {
     debug_assert!((0.0..2147483648.0).contains(&x), "{x}");
