@@ -431,6 +431,7 @@ pub fn scene(f: &SceneFile, ctx: &Ctx, ior: IorResolver) -> R<Scene> {
         settings,
         bvh: Default::default(),
         top_build_time: Default::default(),
+        enclosing: Vec::new(),
     };
     scene.build_accel();
     Ok(scene)

@@ -12,7 +12,7 @@ use crate::accel::{Aabb, Bvh};
 use crate::camera::Camera;
 use crate::material::Material;
 use crate::math::{fp, Ray, Transform, Vec3};
-use crate::shapes::{Hit, Shape};
+use crate::shapes::{Hit, Shape, Sphere};
 use crate::spectrum::Spectrum;
 use std::sync::Arc;
 
@@ -194,6 +194,31 @@ fn culls_cheaply(shape: &Shape) -> bool {
     )
 }
 
+/// A world-space sphere enclosing a transformed object of finite bounds, or `None` for
+/// an untransformed object (its own test rejects misses) or an unbounded one. The smaller
+/// of two enclosing spheres: the one around the object's world box (centre and half
+/// diagonal), and the object box's own sphere carried to world space, its radius scaled by
+/// √‖AᵀA‖∞ (A the linear part of object → world), which bounds A's largest singular value
+/// from above (Gershgorin) and is exact for a rotation with a uniform scale. The radius is
+/// widened by 1e-9 of itself for rounding, so the sphere only rejects rays that miss the
+/// object.
+fn enclosing_sphere(o: &Object) -> Option<Sphere> {
+    let m = o.transform.as_ref()?;
+    let b = o.shape.bounds();
+    if !b.is_finite() {
+        return None;
+    }
+    let world = b.transformed(&m.to_world);
+    let (c1, r1) = (world.center(), 0.5 * (world.max - world.min).length());
+    let a = m.to_world.matrix3;
+    let ata = a.transpose() * a;
+    let rows = [ata.row(0), ata.row(1), ata.row(2)];
+    let stretch = rows.iter().map(|r| r.abs().element_sum()).fold(0.0, f64::max).sqrt();
+    let (c2, r2) = (m.to_world.transform_point3(b.center()), 0.5 * (b.max - b.min).length() * stretch);
+    let (c, r) = if r2 < r1 { (c2, r2) } else { (c1, r1) };
+    (r.is_finite() && c.is_finite() && r > 0.0).then(|| Sphere::new(c, r * (1.0 + 1e-9)))
+}
+
 /// A scene ready to render.
 #[derive(Clone, Debug)]
 pub struct Scene {
@@ -213,6 +238,14 @@ pub struct Scene {
     pub bvh: Bvh,
     /// Wall time of the last `build_accel` (the top-level BVH only; meshes keep their own).
     pub top_build_time: std::time::Duration,
+    /// In a scene tested in order (`SCENE_LINEAR_MAX_OBJECTS`), per object, for a
+    /// transformed one of finite bounds, a world-space sphere that encloses it
+    /// (`enclosing_sphere`): a ray that certainly misses the sphere is not taken to object
+    /// space and tested (`None` for the others). Empty when the BVH is walked: a leaf is
+    /// reached only by rays that enter the object's world box, and the sphere then culls
+    /// too few of them to pay (callgrind, RGB at 160×120: the peers' glass scene 198.4 M
+    /// instructions with it, 195.9 M without). Set by `build_accel`.
+    pub enclosing: Vec<Option<Sphere>>,
 }
 
 impl Scene {
@@ -249,7 +282,9 @@ impl Scene {
     pub fn build_accel(&mut self) {
         let start = std::time::Instant::now();
         let n = self.objects.len();
+        self.enclosing.clear();
         self.bvh = if n <= SCENE_LINEAR_MAX_OBJECTS && self.objects.iter().all(|o| culls_cheaply(&o.shape)) {
+            self.enclosing = self.objects.iter().map(enclosing_sphere).collect();
             Bvh::linear(n)
         } else {
             let bounds: Vec<Aabb> = (0..n).map(|i| self.object_bounds(i)).collect();
@@ -263,12 +298,20 @@ impl Scene {
     fn intersect_object(&self, i: usize, ray: &Ray, t_max: f64) -> Option<Hit> {
         let o = &self.objects[i];
         match &o.transform {
-            // Spheres, the commonest leaf, are tested here, without a call into the
-            // dispatch over every shape.
+            // Spheres, the commonest leaf, and planes, in nearly every small scene, are
+            // tested here, without a call into the dispatch over every shape.
             None if let Shape::Sphere(s) = &o.shape => s.intersect(ray, t_max),
+            None if let Shape::Plane(p) = &o.shape => p.intersect(ray, t_max),
             None => o.shape.intersect(ray, t_max),
+            Some(_) if self.misses_enclosing(i, ray) => None,
             Some(m) => o.shape.intersect(&m.ray_to_object(ray), t_max),
         }
+    }
+
+    /// Whether the ray certainly misses the sphere enclosing (transformed) object `i`.
+    #[inline(always)]
+    fn misses_enclosing(&self, i: usize, ray: &Ray) -> bool {
+        self.enclosing.get(i).and_then(|s| s.as_ref()).is_some_and(|s| s.certain_miss(ray))
     }
 
     /// The nearest hit with `t < t_max`.
@@ -318,7 +361,9 @@ impl Scene {
         let o = &self.objects[i];
         match &o.transform {
             None if let Shape::Sphere(s) = &o.shape => s.intersect(ray, t_max).is_some(),
+            None if let Shape::Plane(p) = &o.shape => p.intersect(ray, t_max).is_some(),
             None => o.shape.occluded(ray, t_max),
+            Some(_) if self.misses_enclosing(i, ray) => false,
             Some(m) => o.shape.occluded(&m.ray_to_object(ray), t_max),
         }
     }
@@ -419,7 +464,10 @@ mod tests {
              transform = [{{ rotate = [0, 1, 0, 30] }}]\n"
         ));
         assert!(cheap.bvh.is_flat() && cheap.bvh.always_tested() == [0, 1, 2, 3]);
+        // Only the rotated box has an enclosing sphere; the walk tests without one.
+        assert!(cheap.enclosing.iter().map(Option::is_some).eq([false, false, false, true]));
         let mut walked = cheap.clone();
+        walked.enclosing.clear();
         let bounds: Vec<Aabb> = (0..walked.objects.len()).map(|i| walked.object_bounds(i)).collect();
         walked.bvh = Bvh::build_with_traversal_cost(&bounds, SCENE_BVH_TRAVERSAL_COST);
         assert!(!walked.bvh.is_flat());
@@ -446,6 +494,41 @@ mod tests {
             blocked += occ as usize;
         }
         assert!(hits.iter().all(|&n| n > 500) && blocked > 10_000, "hits per object {hits:?}, blocked {blocked}");
+    }
+
+    #[test]
+    fn the_enclosing_sphere_of_a_transformed_object_holds_it_and_no_more() {
+        // A cube of edge 1.5 turned 30° about y and moved: its own sphere, radius 0.75·√3
+        // about the moved centre (the world box's sphere is larger: the turned cube's box
+        // is 2.05 wide in x and z), widened by 1e-9.
+        let cube = "[[object]]\nshape = \"box\"\nmin = [-0.75, -0.75, -0.75]\nmax = [0.75, 0.75, 0.75]\n";
+        let s =
+            load(&format!("{cube}transform = [{{ rotate = [0, 1, 0, 30] }}, {{ translate = [1.3, 0.75, -0.6] }}]\n"));
+        let e = s.enclosing[0].as_ref().unwrap();
+        assert!((e.center - Vec3::new(1.3, 0.75, -0.6)).length() < 1e-15, "{:?}", e.center);
+        let want = 0.75 * 3f64.sqrt() * (1.0 + 1e-9);
+        assert!((e.radius - want).abs() < 1e-15, "{} against {want}", e.radius);
+        // Under a shear-like map (a non-uniform scale, then turns about two axes) every
+        // corner of the box lies inside, and the sphere is no larger than the world box's.
+        let s = load(&format!(
+            "{cube}transform = [{{ scale = [2, 0.5, 1] }}, {{ rotate = [1, 0, 0, 40] }}, {{ rotate = [0, 0, 1, 25] }}]\n"
+        ));
+        let (e, m) = (s.enclosing[0].as_ref().unwrap(), s.objects[0].transform.as_ref().unwrap());
+        let world = s.object_bounds(0);
+        assert!(e.radius <= 0.5 * (world.max - world.min).length() * (1.0 + 1e-9));
+        for i in 0..8 {
+            let c = Vec3::new([-0.75, 0.75][i & 1], [-0.75, 0.75][(i >> 1) & 1], [-0.75, 0.75][(i >> 2) & 1]);
+            assert!((m.point_to_world(c) - e.center).length() <= e.radius, "corner {c:?}");
+        }
+        // A ray past the cube is rejected before the transform; one through it is not.
+        assert!(s.misses_enclosing(0, &Ray::new(Vec3::new(5.0, 5.0, 5.0), Vec3::X)));
+        assert!(!s.misses_enclosing(0, &Ray::new(Vec3::new(-5.0, 0.0, 0.0), Vec3::X)));
+        // Untransformed and unbounded objects have none; a scene that walks its BVH keeps none.
+        let plane = "[[object]]\nshape = \"plane\"\nnormal = [0, 1, 0]\noffset = 0\n";
+        let s = load(&format!("{cube}{plane}{plane}transform = [{{ translate = [0, 1, 0] }}]\n"));
+        assert!(s.enclosing.iter().all(Option::is_none) && s.enclosing.len() == 3);
+        let many = format!("{cube}transform = [{{ rotate = [0, 1, 0, 30] }}]\n").repeat(SCENE_LINEAR_MAX_OBJECTS + 1);
+        assert!(load(&many).enclosing.is_empty());
     }
 
     #[test]

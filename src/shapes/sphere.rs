@@ -83,7 +83,7 @@ impl Sphere {
 
     /// Whether the ray certainly misses, decided without a square root or a division.
     #[inline]
-    fn certain_miss(&self, ray: &Ray) -> bool {
+    pub(crate) fn certain_miss(&self, ray: &Ray) -> bool {
         let oc = self.center - ray.origin;
         let r2 = self.radius * self.radius;
         let l2 = oc.length_squared();
