@@ -338,7 +338,9 @@ def scene_a():
 # Differences: Mitsuba path-traces (diffuse interreflection, Russian roulette from depth 5);
 # prism is a Whitted tracer (Phong direct light, mirror and refraction branches, no
 # ambient here). The floor is the infinite plane y = 0 (Mitsuba's is 20 x 20). Lights fall
-# off as 1/d^2 in both.
+# off as 1/d^2 in both. Shadow feelers stop at the glass, as Mitsuba's shadow rays do (a
+# path tracer cannot carry a point light through a dielectric: PEERS.md, "the shadows of
+# the glass objects are black in every peer"), so the shadows are black in both.
 [render]
 width = 640
 height = 480
@@ -347,6 +349,7 @@ mode = "rgb"
 max_depth = 10
 background = 0.0
 ambient = 0.0
+opaque_shadows = true
 {camera((0, 3, 8), (0, 0.8, 0), 40.0)}{light((-4, 6, 4), 60.0, "inverse_square")}{light((5, 4, -3), 30.0, "inverse_square")}
 [materials.checker]
 diffuse = {{ checker = [[0.1, 0.1, 0.1], [0.8, 0.8, 0.8]], scale = 1.0 }}
