@@ -149,7 +149,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         }
         let mut n = [1.0; L];
         for (i, v) in n.iter_mut().enumerate() {
-            *v = m.ior.n(wl.lambda_nm[i]);
+            *v = m.ior.n_lane(wl, i);
         }
         (SampledSpectrum(n), true)
     }

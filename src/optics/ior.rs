@@ -13,7 +13,7 @@
 //! is the loader's gate: once it passes, `n` is finite and at least 1 over 360–830 nm, so
 //! the per-ray [`Ior::n`] needs no checks.
 
-use crate::spectrum::{LAMBDA_MAX_NM, LAMBDA_MIN_NM};
+use crate::spectrum::{SampledWavelengths, DENSE_ROWS, LAMBDA_MAX_NM, LAMBDA_MIN_NM};
 use std::sync::Arc;
 
 /// Fraunhofer d line (nm), helium: the reference wavelength of n_d and V_d in the SCHOTT
@@ -150,7 +150,44 @@ pub enum Ior {
     },
     /// `(lambda_nm, n)` knots in ascending wavelength, linear between them and constant
     /// beyond the ends.
-    Table(Arc<Vec<(f64, f64)>>),
+    Table(Arc<IorTable>),
+}
+
+/// The knots of [`Ior::Table`], and, when every knot lies on a whole nanometre, the index
+/// at each 1 nm row of 360–830 nm (`DENSE_ROWS`), which a packet's lanes interpolate at
+/// their precomputed knot and fraction ([`Ior::n_lane`]). Between two whole nanometres
+/// such a table has no knot, so it is linear there and the row interpolation is the
+/// table's own, to rounding (a few ulps); other tables are searched at every lookup.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IorTable {
+    points: Vec<(f64, f64)>,
+    dense: Option<Box<[f64; DENSE_ROWS]>>,
+}
+
+impl IorTable {
+    fn new(points: Vec<(f64, f64)>) -> Self {
+        let on_rows = !points.is_empty() && points.iter().all(|&(l, _)| l.is_finite() && l.fract() == 0.0);
+        let dense = on_rows.then(|| {
+            let mut d = Box::new([0.0; DENSE_ROWS]);
+            for (k, v) in d.iter_mut().enumerate() {
+                *v = table_n(&points, LAMBDA_MIN_NM + k as f64);
+            }
+            d
+        });
+        IorTable { points, dense }
+    }
+
+    /// Whether lookups interpolate the 1 nm rows (every knot on a whole nanometre).
+    pub fn has_rows(&self) -> bool {
+        self.dense.is_some()
+    }
+}
+
+impl std::ops::Deref for IorTable {
+    type Target = [(f64, f64)];
+    fn deref(&self) -> &[(f64, f64)] {
+        &self.points
+    }
 }
 
 impl Ior {
@@ -161,7 +198,7 @@ impl Ior {
 
     /// A tabulated model from `(lambda_nm, n)` knots.
     pub fn table(points: Vec<(f64, f64)>) -> Self {
-        Ior::Table(Arc::new(points))
+        Ior::Table(Arc::new(IorTable::new(points)))
     }
 
     /// The index at `lambda_nm`.
@@ -176,6 +213,20 @@ impl Ior {
                 cauchy(a, b, 0.0, lambda_nm).max(1.0)
             }
             Ior::Table(p) => table_n(p, lambda_nm),
+        }
+    }
+
+    /// The index at lane `i` of `wl`: [`Ior::n`] at the lane's wavelength, or for a table
+    /// on whole nanometres ([`IorTable`]) its 1 nm rows interpolated at the lane's knot
+    /// and fraction (the same value to a few ulps, without the search and two divisions).
+    #[inline]
+    pub fn n_lane<const L: usize>(&self, wl: &SampledWavelengths<L>, i: usize) -> f64 {
+        match self {
+            Ior::Table(t) if let Some(d) = &t.dense => {
+                let k = (wl.knot[i] as usize).min(DENSE_ROWS - 2);
+                d[k] + (d[k + 1] - d[k]) * wl.frac[i]
+            }
+            _ => self.n(wl.lambda_nm[i]),
         }
     }
 
@@ -356,6 +407,37 @@ mod tests {
 
     fn close_rel(x: f64, want: f64) -> bool {
         (x - want).abs() <= CLOSED_FORM_REL * want.abs().max(1.0)
+    }
+
+    #[test]
+    fn a_table_on_whole_nanometres_is_looked_up_in_rows_to_a_few_ulps() {
+        // The peers' glass table (10 nm knots, 360–830 nm) and one with knots outside the
+        // range: each lane's index from the 1 nm rows is the table's at its wavelength to
+        // 4 ulps. A knot off the whole nanometres (404.66 nm, the mercury h line) keeps the
+        // search, bit for bit.
+        let glass: Vec<(f64, f64)> =
+            (0..48).map(|k| (360.0 + 10.0 * k as f64, 1.533627 - 8.67e-5 * k as f64)).collect();
+        let wide = vec![(300.0, 1.7), (420.0, 1.62), (421.0, 1.61), (900.0, 1.55)];
+        let mut rng = crate::sampling::Rng::for_pixel(3, 1);
+        for points in [glass, wide] {
+            let m = Ior::table(points);
+            let Ior::Table(t) = &m else { unreachable!() };
+            assert!(t.has_rows());
+            for _ in 0..2000 {
+                let wl = SampledWavelengths::<8>::stratified(8, rng.next_f64());
+                for i in 0..8 {
+                    let (got, want) = (m.n_lane(&wl, i), m.n(wl.lambda_nm[i]));
+                    assert!((got - want).abs() <= 4.0 * f64::EPSILON * want, "{} nm: {got} {want}", wl.lambda_nm[i]);
+                }
+            }
+        }
+        let off = Ior::table(vec![(404.66, 1.53), (700.0, 1.51)]);
+        let Ior::Table(t) = &off else { unreachable!() };
+        assert!(!t.has_rows());
+        let wl = SampledWavelengths::<8>::stratified(8, 0.37);
+        for i in 0..8 {
+            assert_eq!(off.n_lane(&wl, i).to_bits(), off.n(wl.lambda_nm[i]).to_bits());
+        }
     }
 
     #[test]
