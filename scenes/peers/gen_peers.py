@@ -206,24 +206,13 @@ transform = [{{ translate = [1.5, 0.0, -2.2] }}]
     open(os.path.join(HERE, "primitives.toml"), "w").write(s)
 
 
-def prism_mesh():
-    """The glass prism: the intersection of 5 half-spaces of glass_dispersion.pov as a
-    closed mesh, wound outwards."""
-    h = 0.6 * math.sqrt(3)  # apex height of the equilateral triangle of side 1.2
-    sec = [(0.0, 0.6), (0.0, -0.6), (h, 0.0)]  # (y, z)
-    pos = [(x, y, z) for x in (-0.9, 0.9) for (y, z) in sec]
-    faces = [[0, 1, 2], [3, 4, 5], [0, 1, 4, 3], [1, 2, 5, 4], [2, 0, 3, 5]]
-    c = [sum(p[i] for p in pos) / 6 for i in range(3)]
-    out = []
-    for fc in faces:
-        a, b, d = (pos[i] for i in fc[:3])
-        e1 = [b[i] - a[i] for i in range(3)]
-        e2 = [d[i] - a[i] for i in range(3)]
-        n = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]]
-        if sum(n[i] * (a[i] - c[i]) for i in range(3)) < 0:
-            fc = fc[::-1]
-        out.append(fc)
-    return pos, out
+def prism_planes():
+    """The glass prism of glass_dispersion.pov: the intersection of its 5 half-spaces
+    n.p <= d (POV-Ray's `plane { n, d }` has its inside opposite n), an equilateral
+    triangle of side 1.2 (apex at y = 0.6*sqrt(3)) along x from -0.9 to 0.9. Negating z
+    swaps the two slanted faces, so the set is the same."""
+    s3 = math.sqrt(3) / 2
+    return [(0, -1, 0, 0), (0, 0.5, -s3, 0.6 * s3), (0, 0.5, s3, 0.6 * s3), (1, 0, 0, 0.9), (-1, 0, 0, 0.9)]
 
 
 def glass(dispersion):
@@ -234,7 +223,6 @@ def glass(dispersion):
     else:
         rows = [(l, 1.5168 * dispersion ** (-(l - 555) / 350)) for l in range(360, 831, 10)]
         ior = "{ table = [" + ", ".join(f"[{l}, {n:.6f}]" for l, n in rows) + "] }"
-    pos, faces = prism_mesh()
     absorb = [math.exp(-(1 - c)) for c in (0.3, 0.8, 0.6)]
     stripes = ""
     for i in range(-6, 7):
@@ -250,8 +238,8 @@ material = "emit"
     spectral_keys = "wavelengths = 8\nsplit_tolerance = 0.0\n" if mode == "spectral" else ""
     s = f"""# shared/peers/povray/glass_dispersion.pov (dispersion {dispersion}) for the POV-Ray comparison
 # in benches/peers.sh. Written by scenes/peers/gen_peers.py: do not edit, rerun it.
-# Differences: the prism (an intersection of 5 planes in POV-Ray) is a closed 8-triangle
-# mesh; POV-Ray splits a dispersive refraction into 7 RGB-weighted bands, prism traces 8
+# Differences: the prism is POV-Ray's intersection of 5 half-spaces, as a polyhedron;
+# POV-Ray splits a dispersive refraction into 7 RGB-weighted bands, prism traces 8
 # wavelengths and splits them exactly at every dispersive refraction; Beer-Lambert
 # fade_power 1001 (exp(-(1 - fade_color) d / fade_distance)) is the transmittance
 # exp(-(1 - fade_color)) after 1.5 units; POV-Ray's specular with `roughness 0.002` is a
@@ -307,9 +295,8 @@ material = "emit"
 
 [[object]]
 name = "prism"
-shape = "mesh"
-positions = [{", ".join(v(p) for p in pos)}]
-faces = {[list(fc) for fc in faces]}
+shape = "polyhedron"
+planes = [{", ".join("[" + ", ".join(f(c) for c in pl) + "]" for pl in prism_planes())}]
 material = "glass"
 transform = [{{ rotate = [0, 1, 0, -8] }}, {{ translate = [0.0, 1.0, 2.0] }}]
 

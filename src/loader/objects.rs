@@ -8,8 +8,8 @@ use crate::math::roots::PolySolver;
 use crate::math::{fp, Transform, Vec3};
 use crate::scene::Object;
 use crate::shapes::{
-    AaBox, FillRule, Implicit, Mesh, MeshData, Plane, Polygon, Quadric, Ratioquadric, Shape, Sphere, SphereAlgorithm,
-    SuperKind, Superquadric, Term, Torus, Triangle, TriangleAlgorithm,
+    AaBox, FillRule, Implicit, Mesh, MeshData, Plane, Polygon, Polyhedron, Quadric, Ratioquadric, Shape, Sphere,
+    SphereAlgorithm, SuperKind, Superquadric, Term, Torus, Triangle, TriangleAlgorithm,
 };
 use glam::DAffine3;
 use std::collections::HashMap;
@@ -75,6 +75,7 @@ const SHAPES: &[&str] = &[
     "triangle",
     "box",
     "polygon",
+    "polyhedron",
     "mesh",
     "torus",
     "implicit",
@@ -127,6 +128,7 @@ fn shape_keys(shape: &str) -> Option<&'static [&'static str]> {
         "triangle" => &["vertices", "algorithm"],
         "box" => &["min", "max"],
         "polygon" => &["vertices", "rule"],
+        "polyhedron" => &["planes"],
         "mesh" => &["file", "positions", "faces", "algorithm", "smooth"],
         "torus" => &["major_radius", "minor_radius", "solver"],
         "implicit" => &["terms", "min", "max", "solver"],
@@ -156,6 +158,7 @@ fn set_keys(o: &ObjectSection) -> Vec<&'static str> {
         point,
         offset,
         vertices,
+        planes,
         min,
         max,
         rule,
@@ -314,6 +317,15 @@ pub(super) fn object(i: usize, o: &ObjectSection, materials: &HashMap<String, u3
                 return err(&p("max"), "max must exceed min on every axis");
             }
             Shape::Box(AaBox { min, max })
+        }
+        "polyhedron" => {
+            let Some(rows) = &o.planes else {
+                return err(&[Seg::from("object"), Seg::from(i)], "shape \"polyhedron\" needs `planes`");
+            };
+            match Polyhedron::new(rows) {
+                Ok(s) => Shape::Polyhedron(Box::new(s)),
+                Err(e) => return err(&p("planes"), e),
+            }
         }
         "polygon" => {
             let Some(v) = &o.vertices else {

@@ -213,6 +213,8 @@ pub struct ObjectSection {
     pub offset: Option<f64>,
     // triangle
     pub vertices: Option<Vec<Vec3Value>>,
+    // polyhedron
+    pub planes: Option<Vec<[f64; 4]>>,
     // box
     pub min: Option<Vec3Value>,
     pub max: Option<Vec3Value>,

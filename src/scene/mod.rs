@@ -191,7 +191,7 @@ fn culls_cheaply(shape: &Shape) -> bool {
             | Shape::Box(_)
             | Shape::Mesh(_)
             | Shape::MeshTriangle(_)
-    )
+    ) || matches!(shape, Shape::Polyhedron(p) if p.planes().len() <= 8)
 }
 
 /// A world-space sphere enclosing a transformed object of finite bounds, or `None` for

@@ -18,6 +18,7 @@ pub(crate) mod march;
 pub mod mesh;
 pub mod plane;
 pub mod polygon;
+pub mod polyhedron;
 pub mod quadric;
 pub mod ratioquadric;
 pub mod sphere;
@@ -32,6 +33,7 @@ pub use implicit::{Implicit, ImplicitError, Term};
 pub use mesh::{Mesh, MeshData, MeshTriangle};
 pub use plane::Plane;
 pub use polygon::{FillRule, Polygon};
+pub use polyhedron::Polyhedron;
 pub use quadric::Quadric;
 pub use ratioquadric::{Ratio, Ratioquadric};
 pub use sphere::{Sphere, SphereAlgorithm};
@@ -101,6 +103,8 @@ pub enum Shape {
     Box(AaBox),
     /// A planar polygon.
     Polygon(Polygon),
+    /// A convex polyhedron, the intersection of half-spaces (boxed: its planes).
+    Polyhedron(Box<Polyhedron>),
     /// A triangle mesh with its own BVH.
     Mesh(Mesh),
     /// One triangle of a shared mesh, (mesh, index), for scenes that flatten meshes.
@@ -127,6 +131,7 @@ impl Shape {
             Shape::Triangle(s) => s.intersect(ray, t_max),
             Shape::Box(s) => s.intersect(ray, t_max),
             Shape::Polygon(s) => s.intersect(ray, t_max),
+            Shape::Polyhedron(s) => s.intersect(ray, t_max),
             Shape::Mesh(s) => s.intersect(ray, t_max),
             Shape::MeshTriangle(s) => s.intersect(ray, t_max),
             Shape::Torus(s) => s.intersect(ray, t_max),
@@ -148,6 +153,7 @@ impl Shape {
             Shape::Triangle(s) => s.occluded(ray, t_max),
             Shape::Box(s) => s.intersect(ray, t_max).is_some(),
             Shape::Polygon(s) => s.intersect(ray, t_max).is_some(),
+            Shape::Polyhedron(s) => s.intersect(ray, t_max).is_some(),
             Shape::Mesh(s) => s.occluded(ray, t_max),
             Shape::MeshTriangle(s) => s.occluded(ray, t_max),
             Shape::Torus(s) => s.occluded(ray, t_max),
@@ -176,6 +182,7 @@ impl Shape {
             Shape::Triangle(s) => s.surface(ray, hit),
             Shape::Box(s) => s.surface(ray, hit),
             Shape::Polygon(s) => s.surface(ray, hit),
+            Shape::Polyhedron(s) => s.surface(ray, hit),
             Shape::Mesh(s) => s.surface(ray, hit),
             Shape::MeshTriangle(s) => s.surface(ray, hit),
             Shape::Torus(s) => s.surface(ray, hit),
@@ -194,6 +201,7 @@ impl Shape {
             Shape::Triangle(s) => s.bounds(),
             Shape::Box(s) => s.bounds(),
             Shape::Polygon(s) => s.bounds(),
+            Shape::Polyhedron(s) => s.bounds(),
             Shape::Mesh(s) => s.bounds(),
             Shape::MeshTriangle(s) => s.bounds(),
             Shape::Torus(s) => s.bounds(),
@@ -209,7 +217,7 @@ impl Shape {
     /// closed when every edge is shared by exactly two of its triangles.
     pub fn is_closed(&self) -> bool {
         match self {
-            Shape::Sphere(_) | Shape::Box(_) | Shape::Torus(_) => true,
+            Shape::Sphere(_) | Shape::Box(_) | Shape::Polyhedron(_) | Shape::Torus(_) => true,
             Shape::Mesh(m) => m.data().is_closed(),
             Shape::Quadric(s) => s.is_closed(),
             Shape::Superquadric(s) => s.is_closed(),

@@ -1,0 +1,277 @@
+//! Convex polyhedron: the intersection of half-spaces nᵢ·p ≤ dᵢ (unit outward normals nᵢ),
+//! intersected by clipping the ray's parameter interval against each plane (E. Haines,
+//! "Fast Ray–Convex Polyhedron Intersection", Graphics Gems II, 1991, pp. 247–250; the
+//! slab method of Kay & Kajiya 1986 with one plane per face).
+//!
+//! For plane i, with vₙ = nᵢ·d and v_d = dᵢ − nᵢ·o (positive when the origin is on the
+//! inner side): a ray parallel to the plane (vₙ = 0) misses when the origin is outside
+//! (v_d < 0) and is not limited otherwise; else t = v_d/vₙ enters the solid when vₙ < 0
+//! (the entry is the largest such t) and leaves it when vₙ > 0 (the exit is the smallest).
+//! The ray meets the solid when entry ≤ exit; the hit is the entry, or from inside the
+//! exit, and its face is the plane that gave it. A single convex solid has no cracks
+//! between its faces, so edges and vertices need no care of their own.
+//!
+//! At load the planes are checked to enclose a bounded solid with an interior (every
+//! direction is stopped by some face; some vertex exists), and its vertices (the points
+//! where three planes meet inside all the others) give the bounds.
+//!
+//! ```toml
+//! [[object]]
+//! shape = "polyhedron"
+//! # [nx, ny, nz, d]: the half-space nx·x + ny·y + nz·z ≤ d; n of any non-zero length
+//! # (normalised with d); at least 4 planes, at most 64
+//! planes = [[0, -1, 0, 0], [0, 1, 0, 1], [-1, 0, 0, 1], [1, 0, 0, 1], [0, 0, -1, 1], [0, 0, 1, 1]]
+//! ```
+
+use super::{Hit, LocalSurface};
+use crate::accel::Aabb;
+use crate::math::fp::T_HIT_MIN;
+use crate::math::{Frame, Ray, Vec3};
+
+/// Most planes a polyhedron may have (the vertex search at load visits every triple).
+pub const POLYHEDRON_MAX_PLANES: usize = 64;
+
+/// Relative tolerance (dimensionless, times the solid's size) within which a vertex found
+/// from three planes counts as inside the others at load, and a direction as stopped by a
+/// face: rounding of the 3×3 solves is a few ulps of the coordinates, far below it.
+const LOAD_TOL: f64 = 1e-9;
+
+/// One face: the half-space n·p ≤ d.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HalfSpace {
+    /// Unit outward normal.
+    pub n: Vec3,
+    /// Offset of the plane along `n`.
+    pub d: f64,
+}
+
+/// A bounded convex polyhedron.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Polyhedron {
+    planes: Vec<HalfSpace>,
+    bounds: Aabb,
+}
+
+impl Polyhedron {
+    /// The solid ⋂ {p : nᵢ·p ≤ dᵢ} of `[nx, ny, nz, d]` rows, or why it is not a bounded
+    /// solid with an interior.
+    pub fn new(rows: &[[f64; 4]]) -> Result<Self, String> {
+        if rows.len() < 4 || rows.len() > POLYHEDRON_MAX_PLANES {
+            return Err(format!("a polyhedron needs 4 to {POLYHEDRON_MAX_PLANES} planes (got {})", rows.len()));
+        }
+        let mut planes = Vec::with_capacity(rows.len());
+        for (i, r) in rows.iter().enumerate() {
+            let n = Vec3::new(r[0], r[1], r[2]);
+            let len = n.length();
+            if !(len > 0.0 && len.is_finite() && r[3].is_finite()) {
+                return Err(format!("plane {} needs a finite, non-zero normal and a finite d", i + 1));
+            }
+            planes.push(HalfSpace { n: n / len, d: r[3] / len });
+        }
+        // Bounded: no direction v ≠ 0 with nᵢ·v ≤ 0 for every i. Such a cone, when not
+        // {0}, has an edge where two planes through the origin meet (v = ±nᵢ × nⱼ), or
+        // holds a whole line when the normals do not span space (checked by the vertices
+        // below: three independent normals are needed for any vertex).
+        for i in 0..planes.len() {
+            for j in i + 1..planes.len() {
+                let c = planes[i].n.cross(planes[j].n);
+                if c.length() < LOAD_TOL {
+                    continue;
+                }
+                let c = c.normalize();
+                for v in [c, -c] {
+                    if planes.iter().all(|p| p.n.dot(v) <= LOAD_TOL) {
+                        return Err(format!("the planes do not enclose a bounded solid (open towards {v:.3?})"));
+                    }
+                }
+            }
+        }
+        let scale = planes.iter().map(|p| p.d.abs()).fold(1.0, f64::max);
+        let mut bounds = Aabb::EMPTY;
+        let mut vertices = 0;
+        for i in 0..planes.len() {
+            for j in i + 1..planes.len() {
+                for k in j + 1..planes.len() {
+                    let Some(p) = meet(&planes[i], &planes[j], &planes[k]) else { continue };
+                    if planes.iter().all(|h| h.n.dot(p) - h.d <= LOAD_TOL * scale) {
+                        bounds = bounds.grow(p);
+                        vertices += 1;
+                    }
+                }
+            }
+        }
+        if vertices < 4 || (bounds.max - bounds.min).min_element() <= LOAD_TOL * scale {
+            return Err("the planes enclose no solid (empty or flat)".into());
+        }
+        // Widened by the tolerance the vertices were accepted with.
+        let pad = Vec3::splat(2.0 * LOAD_TOL * scale);
+        Ok(Polyhedron { planes, bounds: Aabb::new(bounds.min - pad, bounds.max + pad) })
+    }
+
+    /// The faces.
+    pub fn planes(&self) -> &[HalfSpace] {
+        &self.planes
+    }
+
+    /// Nearest hit; `prim` is the face's index.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f64) -> Option<Hit> {
+        let (mut t0, mut t1) = (f64::NEG_INFINITY, t_max);
+        let (mut f0, mut f1) = (0u32, u32::MAX);
+        for (i, h) in self.planes.iter().enumerate() {
+            let vn = h.n.dot(ray.dir);
+            let vd = h.d - h.n.dot(ray.origin);
+            if vn < 0.0 {
+                let t = vd / vn;
+                if t > t0 {
+                    (t0, f0) = (t, i as u32);
+                }
+            } else if vn > 0.0 {
+                let t = vd / vn;
+                if t < t1 {
+                    (t1, f1) = (t, i as u32);
+                }
+            } else if vd < 0.0 {
+                return None; // parallel to the face and outside it
+            }
+            // Empty interval, or it ends before the ray starts: no hit.
+            if t0 > t1 || t1 <= T_HIT_MIN {
+                return None;
+            }
+        }
+        if t0 > T_HIT_MIN {
+            Some(Hit { t: t0, uv: [0.0; 2], prim: f0 })
+        } else if f1 != u32::MAX {
+            // From inside: the exit (t1 < t_max, set by a face).
+            Some(Hit { t: t1, uv: [0.0; 2], prim: f1 })
+        } else {
+            None
+        }
+    }
+
+    /// The point (moved onto its face's plane), the face's outward normal, and uv along
+    /// the face's frame (scene units).
+    pub fn surface(&self, ray: &Ray, hit: &Hit) -> LocalSurface {
+        let h = self.planes[(hit.prim as usize).min(self.planes.len() - 1)];
+        let p = ray.at(hit.t);
+        let p = p + (h.d - h.n.dot(p)) * h.n;
+        let f = Frame::from_normal(h.n);
+        LocalSurface::flat(p, h.n, [p.dot(f.s), p.dot(f.t)])
+    }
+
+    /// Bounds (the vertices' box).
+    pub fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+}
+
+/// The point where three planes meet (Cramer's rule), or `None` when two are parallel or
+/// all three share a line.
+fn meet(a: &HalfSpace, b: &HalfSpace, c: &HalfSpace) -> Option<Vec3> {
+    let bc = b.n.cross(c.n);
+    let det = a.n.dot(bc);
+    if det.abs() < LOAD_TOL {
+        return None;
+    }
+    Some((a.d * bc + b.d * c.n.cross(a.n) + c.d * a.n.cross(b.n)) / det)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes::{testing, Shape};
+
+    /// The unit cube [−1, 1]³ as six half-spaces, the normals scaled to test normalising.
+    fn cube() -> Polyhedron {
+        Polyhedron::new(&[
+            [2.0, 0.0, 0.0, 2.0],
+            [-1.0, 0.0, 0.0, 1.0],
+            [0.0, 3.0, 0.0, 3.0],
+            [0.0, -1.0, 0.0, 1.0],
+            [0.0, 0.0, 1.0, 1.0],
+            [0.0, 0.0, -0.5, 0.5],
+        ])
+        .unwrap()
+    }
+
+    /// The peers' glass prism: a triangular prism 1.8 long in x, with an equilateral
+    /// cross-section of side 1.2 (apex at y = 0.6·√3), as five planes.
+    fn prism() -> Polyhedron {
+        let h = 0.6 * 3f64.sqrt();
+        Polyhedron::new(&[
+            [-1.0, 0.0, 0.0, 0.9],
+            [1.0, 0.0, 0.0, 0.9],
+            [0.0, -1.0, 0.0, 0.0],
+            // The slanted faces through (0, h, 0) and (0, 0, ±0.6).
+            [0.0, 0.6, h, 0.6 * h],
+            [0.0, 0.6, -h, 0.6 * h],
+        ])
+        .unwrap()
+    }
+
+    #[test]
+    fn a_cube_of_planes_is_hit_where_the_box_is() {
+        let c = cube();
+        assert_eq!(c.bounds().min, Vec3::splat(-1.0 - 2e-9));
+        let b = crate::shapes::AaBox { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) };
+        let mut rng = testing::Rng(5);
+        let mut hits = 0;
+        for _ in 0..4000 {
+            let o = rng.dir() * 3.0 * (0.2 + rng.next());
+            let ray = Ray::new(o, rng.dir() * (0.5 + rng.next()));
+            let (a, e) = (c.intersect(&ray, 10.0), b.intersect(&ray, 10.0));
+            assert_eq!(a.is_some(), e.is_some(), "{ray:?}");
+            if let (Some(a), Some(e)) = (a, e) {
+                hits += 1;
+                assert!((a.t - e.t).abs() < 1e-12 * e.t.max(1.0), "{ray:?}: {} against {}", a.t, e.t);
+                let (sa, se) = (c.surface(&ray, &a), b.surface(&ray, &e));
+                assert!((sa.n - se.n).length() < 1e-15 && (sa.p - se.p).length() < 1e-12, "{ray:?}");
+            }
+        }
+        assert!(hits > 1000, "{hits}");
+    }
+
+    #[test]
+    fn the_prism_is_entered_and_left_at_its_faces() {
+        let p = prism();
+        let h = 0.6 * 3f64.sqrt();
+        let b = p.bounds();
+        assert!(
+            (b.min - Vec3::new(-0.9, 0.0, -0.6)).length() < 1e-8 && (b.max - Vec3::new(0.9, h, 0.6)).length() < 1e-8
+        );
+        // Along −z at height y: the slanted faces are at z = ±0.6·(1 − y/h).
+        let y = 0.4;
+        let half = 0.6 * (1.0 - y / h);
+        let ray = Ray::new(Vec3::new(0.2, y, 5.0), -Vec3::Z);
+        let hit = p.intersect(&ray, f64::INFINITY).unwrap();
+        assert!((hit.t - (5.0 - half)).abs() < 1e-14, "{}", hit.t);
+        let s = p.surface(&ray, &hit);
+        // The face normal (0, 0.6, h)/1.2: 30° from +z towards +y.
+        assert!((s.n - Vec3::new(0.0, 0.5, 0.75f64.sqrt())).length() < 1e-15, "{:?}", s.n);
+        // From inside, the exit on the far face; a segment that stops short misses.
+        let inside = Ray::new(Vec3::new(0.2, y, 0.0), -Vec3::Z);
+        let exit = p.intersect(&inside, f64::INFINITY).unwrap();
+        assert!((exit.t - half).abs() < 1e-14);
+        assert!(p.intersect(&inside, 0.9 * half).is_none());
+        // Above the apex, and parallel to the base just below it: misses.
+        assert!(p.intersect(&Ray::new(Vec3::new(0.0, h + 0.01, 5.0), -Vec3::Z), f64::INFINITY).is_none());
+        assert!(p.intersect(&Ray::new(Vec3::new(-5.0, -1e-9, 0.0), Vec3::X), f64::INFINITY).is_none());
+        assert!(testing::random_rays_stay_in_bounds(&Shape::Polyhedron(Box::new(p)), 9, 3000) > 500);
+    }
+
+    #[test]
+    fn planes_that_enclose_no_bounded_solid_are_refused() {
+        // Three planes, an open slab stack, a flat or empty set, a zero normal.
+        let open = [[1.0, 0.0, 0.0, 1.0], [-1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [0.0, -1.0, 0.0, 1.0]];
+        assert!(Polyhedron::new(&open[..3]).unwrap_err().contains("4 to 64"));
+        assert!(Polyhedron::new(&open).unwrap_err().contains("bounded"), "{:?}", Polyhedron::new(&open));
+        let mut empty = cube().planes().iter().map(|h| [h.n.x, h.n.y, h.n.z, h.d]).collect::<Vec<_>>();
+        empty[0][3] = -1.5; // x ≤ −1.5 and x ≥ −1
+        assert!(Polyhedron::new(&empty).unwrap_err().contains("no solid"));
+        empty[0][3] = -1.0; // x = −1 exactly: flat
+        assert!(Polyhedron::new(&empty).unwrap_err().contains("no solid"));
+        let mut zero = open.to_vec();
+        zero.push([0.0, 0.0, 0.0, 1.0]);
+        assert!(Polyhedron::new(&zero).unwrap_err().contains("plane 5"));
+    }
+}
