@@ -160,6 +160,16 @@ mod tests {
         assert!(e.starts_with("t.toml:1:"), "{e}");
         let e = load_err("[materials.m]\ndiffuse = [1, 2]\n");
         assert!(e.starts_with("t.toml:5:11: materials.m.diffuse:"), "{e}");
+        // Four planes around the z axis: open along it.
+        let e = load_err(
+            "[[object]]\nshape = \"polyhedron\"\nplanes = [[1, 0, 0, 1], [-1, 0, 0, 1], [0, 2, 0, 1], [0, -1, 0, 1]]\n",
+        );
+        assert_eq!(
+            e,
+            "t.toml:6:10: object[0].planes: the planes do not enclose a bounded solid (open towards [0, 0, 1])"
+        );
+        let e = load_err("[[object]]\nshape = \"polyhedron\"\n");
+        assert_eq!(e, "t.toml:4:1: object[0]: shape \"polyhedron\" needs `planes`");
     }
 
     #[test]

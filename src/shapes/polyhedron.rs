@@ -81,7 +81,12 @@ impl Polyhedron {
                 let c = c.normalize();
                 for v in [c, -c] {
                     if planes.iter().all(|p| p.n.dot(v) <= LOAD_TOL) {
-                        return Err(format!("the planes do not enclose a bounded solid (open towards {v:.3?})"));
+                        // Whole components print as such: the common case, an open axis.
+                        let c = v.to_array().map(|x| if x.abs() < LOAD_TOL { 0.0 } else { x });
+                        return Err(format!(
+                            "the planes do not enclose a bounded solid (open towards [{}, {}, {}])",
+                            c[0], c[1], c[2]
+                        ));
                     }
                 }
             }
