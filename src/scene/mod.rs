@@ -22,7 +22,8 @@ use std::sync::Arc;
 pub const SCENE_BVH_TRAVERSAL_COST: f64 = 0.25;
 
 /// Scenes of at most this many objects, every one of them a shape whose test rejects a
-/// miss in a few dozen instructions (`culls_cheaply`), test all their objects in order
+/// miss in a few dozen instructions (`culls_cheaply`; a transformed one behind the sphere
+/// of `Scene::enclosing`), test all their objects in order
 /// instead of walking the BVH: the walk's set-up and one eight-wide node test cost more
 /// than a sphere's or a box's whole test. Callgrind, RGB at 160×120, linear against the
 /// BVH: 0.83 of the instructions for `whitted1980.toml` (a plane and two spheres), 0.92 for
@@ -180,8 +181,9 @@ impl Stats {
 }
 
 /// Whether a miss of `shape` costs its test a few dozen instructions (or one node test of
-/// the shape's own tree, for a mesh), so that a small scene of such shapes is cheaper
-/// tested in order than walked (`SCENE_LINEAR_MAX_OBJECTS`).
+/// the shape's own tree, for a mesh; a plane test per face, for a polyhedron of at most
+/// eight), so that a small scene of such shapes is cheaper tested in order than walked
+/// (`SCENE_LINEAR_MAX_OBJECTS`).
 fn culls_cheaply(shape: &Shape) -> bool {
     matches!(
         shape,
