@@ -145,7 +145,8 @@ impl Polyhedron {
             }
         }
         if t0 > T_HIT_MIN {
-            Some(Hit { t: t0, uv: [0.0; 2], prim: f0 })
+            // t0 ≤ t1 ≤ t_max here; the range is open at t_max.
+            (t0 < t_max).then_some(Hit { t: t0, uv: [0.0; 2], prim: f0 })
         } else if f1 != u32::MAX {
             // From inside: the exit (t1 < t_max, set by a face).
             Some(Hit { t: t1, uv: [0.0; 2], prim: f1 })
@@ -258,6 +259,12 @@ mod tests {
         let exit = p.intersect(&inside, f64::INFINITY).unwrap();
         assert!((exit.t - half).abs() < 1e-14);
         assert!(p.intersect(&inside, 0.9 * half).is_none());
+        // A segment that ends exactly at the entry (t = 4 to the cube's face z = 1) does
+        // not reach it: the range is open at t_max, as the box's is.
+        let c = cube();
+        let ray = Ray::new(Vec3::new(0.25, 0.5, 5.0), -Vec3::Z);
+        assert_eq!(c.intersect(&ray, 4.0), None);
+        assert_eq!(c.intersect(&ray, 4.0 + 1e-12).map(|h| h.t), Some(4.0));
         // Above the apex, and parallel to the base just below it: misses.
         assert!(p.intersect(&Ray::new(Vec3::new(0.0, h + 0.01, 5.0), -Vec3::Z), f64::INFINITY).is_none());
         assert!(p.intersect(&Ray::new(Vec3::new(-5.0, -1e-9, 0.0), Vec3::X), f64::INFINITY).is_none());
