@@ -272,6 +272,61 @@ mod tests {
     }
 
     #[test]
+    fn hard_rays_at_the_cube_of_planes_get_the_slab_boxs_answers() {
+        // 10⁵ seeded hard rays at [−1, 1]³ as six planes and as the slab box: aimed at
+        // points on edges and corners pushed 10⁻¹⁰…10⁻² off them (in or out), grazing a
+        // face at that height or exactly in its plane with the direction in it, from
+        // inside, and from 10²–10⁵ sizes away. A wrong answer (the README's measure of
+        // the curved shapes) is a hit/miss disagreement or |Δt|·|d| / size > 1e-7.
+        let (c, b) = (cube(), crate::shapes::AaBox { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) });
+        let mut rng = testing::Rng(29);
+        let (mut wrong, mut hits) = (0, 0);
+        for k in 0..100_000 {
+            let off = 10f64.powf(-2.0 - 8.0 * rng.next()) * if rng.next() < 0.5 { -1.0 } else { 1.0 };
+            let a = (k % 3, (k + 1) % 3, (k + 2) % 3);
+            let sign = |r: f64| if r < 0.5 { -1.0 } else { 1.0 };
+            let mut p = [0.0; 3];
+            let ray = match k % 4 {
+                // An edge (two coordinates at ±1) or, one in eight, a corner, pushed off.
+                0 | 1 => {
+                    p[a.0] = sign(rng.next()) * (1.0 + off);
+                    p[a.1] = sign(rng.next()) * (1.0 + off);
+                    p[a.2] = if k % 32 == 0 { sign(rng.next()) * (1.0 + off) } else { 2.0 * rng.next() - 1.0 };
+                    let target = Vec3::from_array(p);
+                    let o = target + rng.dir() * 10f64.powf(2.0 + 3.0 * rng.next());
+                    Ray::new(o, target - o)
+                }
+                // Grazing a face: the origin beside it at the offset (or exactly in its
+                // plane), the direction in the face's plane.
+                2 => {
+                    p[a.0] = sign(rng.next()) * (1.0 + if k % 8 == 2 { 0.0 } else { off });
+                    p[a.1] = -5.0;
+                    p[a.2] = 2.0 * rng.next() - 1.0;
+                    let mut d = [0.0; 3];
+                    d[a.1] = 1.0;
+                    d[a.2] = rng.next() - 0.5;
+                    Ray::new(Vec3::from_array(p), Vec3::from_array(d))
+                }
+                // From inside, any direction and length.
+                _ => Ray::new(rng.dir() * 0.99 * rng.next(), rng.dir() * 10f64.powf(4.0 * rng.next() - 2.0)),
+            };
+            let (x, y) = (c.intersect(&ray, f64::INFINITY), b.intersect(&ray, f64::INFINITY));
+            hits += y.is_some() as usize;
+            let bad = match (x, y) {
+                (Some(x), Some(y)) => (x.t - y.t).abs() * ray.dir.length() / 2.0 > 1e-7,
+                (None, None) => false,
+                _ => true,
+            };
+            if bad {
+                wrong += 1;
+                eprintln!("{ray:?}: {x:?} against {y:?}");
+            }
+        }
+        assert_eq!(wrong, 0);
+        assert!(hits > 30_000, "{hits}");
+    }
+
+    #[test]
     fn planes_that_enclose_no_bounded_solid_are_refused() {
         // Three planes, an open slab stack, a flat or empty set, a zero normal.
         let open = [[1.0, 0.0, 0.0, 1.0], [-1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [0.0, -1.0, 0.0, 1.0]];
