@@ -6,7 +6,7 @@
 //! (the shape test rays of `shapes::testing`). All algorithms of one shape see the same
 //! rays; throughput is rays, so criterion's time per element is the time per ray.
 //! Benchmark ids are `shape/algorithm` (`sphere/geometric`, `triangle/watertight`,
-//! `torus/sturm`, `mesh_any_hit/watertight`, `render/rgb`, ...).
+//! `torus/sturm`, `mesh_any_hit/watertight`, `prism/polyhedron`, `render/rgb`, ...).
 //!
 //! ```text
 //! cargo bench --bench kernels                                   # everything
@@ -21,8 +21,8 @@ use prism::math::{Ray, Vec3};
 use prism::render::{render, RenderOptions};
 use prism::scene::RenderMode;
 use prism::shapes::{
-    AaBox, FillRule, Implicit, Mesh, MeshData, Plane, Polygon, Quadric, Ratioquadric, Sphere, SphereAlgorithm,
-    SuperKind, Superquadric, Term, Torus, Triangle, TriangleAlgorithm,
+    AaBox, FillRule, Implicit, Mesh, MeshData, Plane, Polygon, Polyhedron, Quadric, Ratioquadric, Sphere,
+    SphereAlgorithm, SuperKind, Superquadric, Term, Torus, Triangle, TriangleAlgorithm,
 };
 use std::hint::black_box;
 use std::path::Path;
@@ -138,6 +138,37 @@ fn plane(c: &mut Criterion) {
     let (rays, _) = seeded_rays(Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0)));
     let mut g = group(c, "plane");
     run(&mut g, "plane", &rays, |r| p.intersect(r, f64::INFINITY).is_some());
+    g.finish();
+}
+
+/// The peers' glass prism (`scenes/peers/glass.toml`) as five half-spaces and as the
+/// closed 8-triangle mesh it used to be, on the same rays.
+fn polyhedron(c: &mut Criterion) {
+    let h = 0.6 * 3f64.sqrt();
+    let s3 = 3f64.sqrt() / 2.0;
+    let p = Polyhedron::new(&[
+        [0.0, -1.0, 0.0, 0.0],
+        [0.0, 0.5, -s3, 0.6 * s3],
+        [0.0, 0.5, s3, 0.6 * s3],
+        [1.0, 0.0, 0.0, 0.9],
+        [-1.0, 0.0, 0.0, 0.9],
+    ])
+    .expect("a bounded prism");
+    let pos = vec![
+        Vec3::new(-0.9, 0.0, 0.6),
+        Vec3::new(-0.9, 0.0, -0.6),
+        Vec3::new(-0.9, h, 0.0),
+        Vec3::new(0.9, 0.0, 0.6),
+        Vec3::new(0.9, 0.0, -0.6),
+        Vec3::new(0.9, h, 0.0),
+    ];
+    let tris = vec![[2, 1, 0], [3, 4, 5], [0, 1, 4], [0, 4, 3], [1, 2, 5], [1, 5, 4], [2, 0, 3], [2, 3, 5]];
+    let data = Arc::new(MeshData::new(pos, None, None, tris).expect("a valid mesh"));
+    let m = Mesh::new(data, TriangleAlgorithm::Watertight);
+    let (rays, _) = seeded_rays(p.bounds());
+    let mut g = group(c, "prism");
+    run(&mut g, "polyhedron", &rays, |r| p.intersect(r, f64::INFINITY).is_some());
+    run(&mut g, "mesh_watertight", &rays, |r| m.intersect(r, f64::INFINITY).is_some());
     g.finish();
 }
 
@@ -335,6 +366,6 @@ criterion_group! {
     // No plots: criterion's plotters backend panics on machines without fonts
     // (`FontUnavailable`), and the numbers are what a table needs.
     config = Criterion::default().sample_size(20).without_plots();
-    targets = sphere, triangle, aabox, plane, polygon, torus, implicit, quadrics, superquadrics, mesh, whole_render
+    targets = sphere, triangle, aabox, plane, polyhedron, polygon, torus, implicit, quadrics, superquadrics, mesh, whole_render
 }
 criterion_main!(kernels);
