@@ -77,6 +77,20 @@ pub const CLOSED_FORM_REL: f64 = 1e-12;
 /// plane, so its inside test would depend on the projection axis).
 pub const COPLANAR_EPS: f64 = 1e-9;
 
+/// Load-time tolerance of a polyhedron's planes (dimensionless: for unit normals, a sine
+/// or a cosine; times the solid's scale, max(1, |dᵢ|), for distances): two normals closer
+/// to parallel than this do not meet in a vertex or an edge direction, a direction whose
+/// cosine with every outward normal stays below it is open, and a vertex this far outside
+/// a face (relative) still counts as on it. The 3×3 solves round to a few ulps of the
+/// coordinates, far below it; the bounds are widened by twice it, so they hold the solid.
+pub const POLYHEDRON_LOAD_REL: f64 = 1e-9;
+
+/// Relative widening (dimensionless, times the radius) of the world sphere that encloses a
+/// transformed object in a scene tested in order (`Scene::enclosing`): the box corners,
+/// the transform and the radius each round by a few ulps, far below it, so the sphere's
+/// certain misses are misses of the object.
+pub const ENCLOSING_SPHERE_WIDEN_REL: f64 = 1e-9;
+
 /// Degeneracy tolerance for polygons (dimensionless: the largest `|(b − a) × (c − a)|` over
 /// the vertices divided by the squared extent, i.e. the sine of the widest angle the
 /// vertices span). Below it the vertices are collinear to within rounding and the polygon

@@ -202,8 +202,8 @@ fn culls_cheaply(shape: &Shape) -> bool {
 /// diagonal), and the object box's own sphere carried to world space, its radius scaled by
 /// √‖AᵀA‖∞ (A the linear part of object → world), which bounds A's largest singular value
 /// from above (Gershgorin) and is exact for a rotation with a uniform scale. The radius is
-/// widened by 1e-9 of itself for rounding, so the sphere only rejects rays that miss the
-/// object.
+/// widened by `fp::ENCLOSING_SPHERE_WIDEN_REL` for rounding, so the sphere only rejects
+/// rays that miss the object.
 fn enclosing_sphere(o: &Object) -> Option<Sphere> {
     let m = o.transform.as_ref()?;
     let b = o.shape.bounds();
@@ -218,7 +218,7 @@ fn enclosing_sphere(o: &Object) -> Option<Sphere> {
     let stretch = rows.iter().map(|r| r.abs().element_sum()).fold(0.0, f64::max).sqrt();
     let (c2, r2) = (m.to_world.transform_point3(b.center()), 0.5 * (b.max - b.min).length() * stretch);
     let (c, r) = if r2 < r1 { (c2, r2) } else { (c1, r1) };
-    (r.is_finite() && c.is_finite() && r > 0.0).then(|| Sphere::new(c, r * (1.0 + 1e-9)))
+    (r.is_finite() && c.is_finite() && r > 0.0).then(|| Sphere::new(c, r * (1.0 + fp::ENCLOSING_SPHERE_WIDEN_REL)))
 }
 
 /// A scene ready to render.

@@ -25,16 +25,14 @@
 
 use super::{Hit, LocalSurface};
 use crate::accel::Aabb;
-use crate::math::fp::T_HIT_MIN;
+use crate::math::fp::{self, T_HIT_MIN};
 use crate::math::{Frame, Ray, Vec3};
 
 /// Most planes a polyhedron may have (the vertex search at load visits every triple).
 pub const POLYHEDRON_MAX_PLANES: usize = 64;
 
-/// Relative tolerance (dimensionless, times the solid's size) within which a vertex found
-/// from three planes counts as inside the others at load, and a direction as stopped by a
-/// face: rounding of the 3×3 solves is a few ulps of the coordinates, far below it.
-const LOAD_TOL: f64 = 1e-9;
+/// The load-time tolerance ([`fp::POLYHEDRON_LOAD_REL`]).
+const LOAD_TOL: f64 = fp::POLYHEDRON_LOAD_REL;
 
 /// One face: the half-space n·p ≤ d.
 #[derive(Clone, Copy, Debug, PartialEq)]
