@@ -23,7 +23,7 @@
 //! planes = [[0, -1, 0, 0], [0, 1, 0, 1], [-1, 0, 0, 1], [1, 0, 0, 1], [0, 0, -1, 1], [0, 0, 1, 1]]
 //! ```
 
-use super::{Hit, LocalSurface};
+use super::{Hit, LocalSurface, Plane};
 use crate::accel::Aabb;
 use crate::math::fp::{self, T_HIT_MIN};
 use crate::math::{Frame, Ray, Vec3};
@@ -34,19 +34,11 @@ pub const POLYHEDRON_MAX_PLANES: usize = 64;
 /// The load-time tolerance ([`fp::POLYHEDRON_LOAD_REL`]).
 const LOAD_TOL: f64 = fp::POLYHEDRON_LOAD_REL;
 
-/// One face: the half-space n·p ≤ d.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HalfSpace {
-    /// Unit outward normal.
-    pub n: Vec3,
-    /// Offset of the plane along `n`.
-    pub d: f64,
-}
-
-/// A bounded convex polyhedron.
+/// A bounded convex polyhedron. Each face is the [`Plane`] of its boundary, with its
+/// unit normal outward: the solid is the side n·p ≤ offset of every one.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Polyhedron {
-    planes: Vec<HalfSpace>,
+    planes: Vec<Plane>,
     bounds: Aabb,
 }
 
@@ -64,7 +56,7 @@ impl Polyhedron {
             if !(len > 0.0 && len.is_finite() && r[3].is_finite()) {
                 return Err(format!("plane {} needs a finite, non-zero normal and a finite d", i + 1));
             }
-            planes.push(HalfSpace { n: n / len, d: r[3] / len });
+            planes.push(Plane { normal: n / len, offset: r[3] / len });
         }
         // Bounded: no direction v ≠ 0 with nᵢ·v ≤ 0 for every i. Such a cone, when not
         // {0}, has an edge where two planes through the origin meet (v = ±nᵢ × nⱼ), or
@@ -72,13 +64,13 @@ impl Polyhedron {
         // below: three independent normals are needed for any vertex).
         for i in 0..planes.len() {
             for j in i + 1..planes.len() {
-                let c = planes[i].n.cross(planes[j].n);
+                let c = planes[i].normal.cross(planes[j].normal);
                 if c.length() < LOAD_TOL {
                     continue;
                 }
                 let c = c.normalize();
                 for v in [c, -c] {
-                    if planes.iter().all(|p| p.n.dot(v) <= LOAD_TOL) {
+                    if planes.iter().all(|p| p.normal.dot(v) <= LOAD_TOL) {
                         // Whole components print as such: the common case, an open axis.
                         let c = v.to_array().map(|x| if x.abs() < LOAD_TOL { 0.0 } else { x });
                         return Err(format!(
@@ -89,14 +81,14 @@ impl Polyhedron {
                 }
             }
         }
-        let scale = planes.iter().map(|p| p.d.abs()).fold(1.0, f64::max);
+        let scale = planes.iter().map(|p| p.offset.abs()).fold(1.0, f64::max);
         let mut bounds = Aabb::EMPTY;
         let mut vertices = 0;
         for i in 0..planes.len() {
             for j in i + 1..planes.len() {
                 for k in j + 1..planes.len() {
                     let Some(p) = meet(&planes[i], &planes[j], &planes[k]) else { continue };
-                    if planes.iter().all(|h| h.n.dot(p) - h.d <= LOAD_TOL * scale) {
+                    if planes.iter().all(|h| h.normal.dot(p) - h.offset <= LOAD_TOL * scale) {
                         bounds = bounds.grow(p);
                         vertices += 1;
                     }
@@ -112,7 +104,7 @@ impl Polyhedron {
     }
 
     /// The faces.
-    pub fn planes(&self) -> &[HalfSpace] {
+    pub fn planes(&self) -> &[Plane] {
         &self.planes
     }
 
@@ -122,8 +114,8 @@ impl Polyhedron {
         let (mut t0, mut t1) = (f64::NEG_INFINITY, t_max);
         let (mut f0, mut f1) = (0u32, u32::MAX);
         for (i, h) in self.planes.iter().enumerate() {
-            let vn = h.n.dot(ray.dir);
-            let vd = h.d - h.n.dot(ray.origin);
+            let vn = h.normal.dot(ray.dir);
+            let vd = h.offset - h.normal.dot(ray.origin);
             if vn < 0.0 {
                 let t = vd / vn;
                 if t > t0 {
@@ -158,9 +150,9 @@ impl Polyhedron {
     pub fn surface(&self, ray: &Ray, hit: &Hit) -> LocalSurface {
         let h = self.planes[(hit.prim as usize).min(self.planes.len() - 1)];
         let p = ray.at(hit.t);
-        let p = p + (h.d - h.n.dot(p)) * h.n;
-        let f = Frame::from_normal(h.n);
-        LocalSurface::flat(p, h.n, [p.dot(f.s), p.dot(f.t)])
+        let p = p + (h.offset - h.normal.dot(p)) * h.normal;
+        let f = Frame::from_normal(h.normal);
+        LocalSurface::flat(p, h.normal, [p.dot(f.s), p.dot(f.t)])
     }
 
     /// Bounds (the vertices' box).
@@ -171,13 +163,13 @@ impl Polyhedron {
 
 /// The point where three planes meet (Cramer's rule), or `None` when two are parallel or
 /// all three share a line.
-fn meet(a: &HalfSpace, b: &HalfSpace, c: &HalfSpace) -> Option<Vec3> {
-    let bc = b.n.cross(c.n);
-    let det = a.n.dot(bc);
+fn meet(a: &Plane, b: &Plane, c: &Plane) -> Option<Vec3> {
+    let bc = b.normal.cross(c.normal);
+    let det = a.normal.dot(bc);
     if det.abs() < LOAD_TOL {
         return None;
     }
-    Some((a.d * bc + b.d * c.n.cross(a.n) + c.d * a.n.cross(b.n)) / det)
+    Some((a.offset * bc + b.offset * c.normal.cross(a.normal) + c.offset * a.normal.cross(b.normal)) / det)
 }
 
 #[cfg(test)]
@@ -330,7 +322,8 @@ mod tests {
         let open = [[1.0, 0.0, 0.0, 1.0], [-1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [0.0, -1.0, 0.0, 1.0]];
         assert!(Polyhedron::new(&open[..3]).unwrap_err().contains("4 to 64"));
         assert!(Polyhedron::new(&open).unwrap_err().contains("bounded"), "{:?}", Polyhedron::new(&open));
-        let mut empty = cube().planes().iter().map(|h| [h.n.x, h.n.y, h.n.z, h.d]).collect::<Vec<_>>();
+        let mut empty =
+            cube().planes().iter().map(|h| [h.normal.x, h.normal.y, h.normal.z, h.offset]).collect::<Vec<_>>();
         empty[0][3] = -1.5; // x ≤ −1.5 and x ≥ −1
         assert!(Polyhedron::new(&empty).unwrap_err().contains("no solid"));
         empty[0][3] = -1.0; // x = −1 exactly: flat
