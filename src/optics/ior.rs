@@ -222,10 +222,7 @@ impl Ior {
     #[inline]
     pub fn n_lane<const L: usize>(&self, wl: &SampledWavelengths<L>, i: usize) -> f64 {
         match self {
-            Ior::Table(t) if let Some(d) = &t.dense => {
-                let k = (wl.knot[i] as usize).min(DENSE_ROWS - 2);
-                d[k] + (d[k + 1] - d[k]) * wl.frac[i]
-            }
+            Ior::Table(t) if let Some(d) = &t.dense => crate::spectrum::dense_at(d, wl.knot[i], wl.frac[i]),
             _ => self.n(wl.lambda_nm[i]),
         }
     }

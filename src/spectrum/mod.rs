@@ -271,6 +271,15 @@ pub(crate) struct LaneRow {
     pub bound: f64,
 }
 
+/// A dense 1 nm table (`DENSE_ROWS` rows from 360 nm) at a lane's knot and fraction: rows
+/// `knot` and `knot + 1` interpolated linearly (the knot clamped to the table, so neither
+/// read needs a bounds check). Spectra and index tables are read this way.
+#[inline(always)]
+pub(crate) fn dense_at(d: &[f64; DENSE_ROWS], knot: u16, frac: f64) -> f64 {
+    let k = (knot as usize).min(DENSE_ROWS - 2);
+    d[k] + (d[k + 1] - d[k]) * frac
+}
+
 /// x̄, ȳ, z̄ at the knot and fraction of a lane: the 1 nm rows `knot` and `knot + 1`
 /// interpolated linearly (the knot clamped to the table, as every lookup does).
 #[inline(always)]

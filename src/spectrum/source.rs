@@ -227,9 +227,7 @@ impl Spectrum {
         match &self.dense {
             Some(d) => {
                 for i in 0..L {
-                    let k = (wl.knot[i] as usize).min(DENSE_ROWS - 2);
-                    let f = wl.frac[i];
-                    out[i] = d[k] + (d[k + 1] - d[k]) * f;
+                    out[i] = super::dense_at(d, wl.knot[i], wl.frac[i]);
                 }
             }
             None => {
