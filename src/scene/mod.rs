@@ -203,14 +203,13 @@ fn culls_cheaply(shape: &Shape) -> bool {
 /// √‖AᵀA‖∞ (A the linear part of object → world), which bounds A's largest singular value
 /// from above (Gershgorin) and is exact for a rotation with a uniform scale. The radius is
 /// widened by `fp::ENCLOSING_SPHERE_WIDEN_REL` for rounding, so the sphere only rejects
-/// rays that miss the object.
-fn enclosing_sphere(o: &Object) -> Option<Sphere> {
+/// rays that miss the object. `world` is the object's world box (`Scene::object_bounds`).
+fn enclosing_sphere(o: &Object, world: Aabb) -> Option<Sphere> {
     let m = o.transform.as_ref()?;
     let b = o.shape.bounds();
     if !b.is_finite() {
         return None;
     }
-    let world = b.transformed(&m.to_world);
     let (c1, r1) = (world.center(), 0.5 * (world.max - world.min).length());
     let a = m.to_world.matrix3;
     let ata = a.transpose() * a;
@@ -286,7 +285,7 @@ impl Scene {
         let n = self.objects.len();
         self.enclosing.clear();
         self.bvh = if n <= SCENE_LINEAR_MAX_OBJECTS && self.objects.iter().all(|o| culls_cheaply(&o.shape)) {
-            self.enclosing = self.objects.iter().map(enclosing_sphere).collect();
+            self.enclosing = (0..n).map(|i| enclosing_sphere(&self.objects[i], self.object_bounds(i))).collect();
             Bvh::linear(n)
         } else {
             let bounds: Vec<Aabb> = (0..n).map(|i| self.object_bounds(i)).collect();
