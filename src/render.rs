@@ -113,18 +113,10 @@ pub fn repacket<const L: usize>(
     }
 }
 
-/// Radiance of a packet as linear sRGB (spectral: projected on the CIE functions).
-#[inline]
-pub fn to_linear_srgb<const L: usize>(wl: &SampledWavelengths<L>, l: &crate::spectrum::SampledSpectrum<L>) -> [f64; 3] {
-    match wl.mode {
-        Mode::Rgb => [fp::sanitize(l[0]), fp::sanitize(l[1]), fp::sanitize(l[2])],
-        Mode::Spectral => to_linear_srgb_with(wl, l, &crate::spectrum::lane_cmf(wl)),
-    }
-}
-
-/// `to_linear_srgb` with the packet's CIE functions already found (`repacket` finds them
-/// as it draws the lanes, from the 1 nm rows it reads for their importance): the same
-/// numbers, bit for bit, without a second walk of the rows.
+/// Radiance of a packet as linear sRGB: in spectral mode projected on the CIE functions
+/// of its lanes, `cmf` (`repacket` finds them as it draws the lanes, from the 1 nm rows
+/// it reads for their importance; [`crate::spectrum::lane_cmf`] finds them for any
+/// packet), in RGB mode the three channels (`cmf` unused).
 #[inline]
 pub fn to_linear_srgb_with<const L: usize>(
     wl: &SampledWavelengths<L>,
