@@ -224,6 +224,7 @@ mod tests {
                 assert!((sa.n - se.n).length() < 1e-15 && (sa.p - se.p).length() < 1e-12, "{ray:?}");
             }
         }
+        // A floor, not a count: enough of the rays hit that hits are compared, not only misses.
         assert!(hits > 1000, "{hits}");
     }
 
@@ -258,6 +259,7 @@ mod tests {
         // Above the apex, and parallel to the base just below it: misses.
         assert!(p.intersect(&Ray::new(Vec3::new(0.0, h + 0.01, 5.0), -Vec3::Z), f64::INFINITY).is_none());
         assert!(p.intersect(&Ray::new(Vec3::new(-5.0, -1e-9, 0.0), Vec3::X), f64::INFINITY).is_none());
+        // The shared checks run on the rays that hit; the floor makes sure there are some.
         assert!(testing::random_rays_stay_in_bounds(&Shape::Polyhedron(Box::new(p)), 9, 3000) > 500);
     }
 
@@ -313,6 +315,8 @@ mod tests {
             }
         }
         assert_eq!(wrong, 0);
+        // The 25 000 rays from inside all hit, and about half the edge rays are aimed at
+        // points inside: the floor makes sure both kinds were compared as hits.
         assert!(hits > 30_000, "{hits}");
     }
 
