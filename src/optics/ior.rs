@@ -167,13 +167,7 @@ pub struct IorTable {
 impl IorTable {
     fn new(points: Vec<(f64, f64)>) -> Self {
         let on_rows = !points.is_empty() && points.iter().all(|&(l, _)| l.is_finite() && l.fract() == 0.0);
-        let dense = on_rows.then(|| {
-            let mut d = Box::new([0.0; DENSE_ROWS]);
-            for (k, v) in d.iter_mut().enumerate() {
-                *v = table_n(&points, LAMBDA_MIN_NM + k as f64);
-            }
-            d
-        });
+        let dense = on_rows.then(|| Box::new(crate::spectrum::dense_rows(|l| table_n(&points, l))));
         IorTable { points, dense }
     }
 

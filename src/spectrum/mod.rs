@@ -271,6 +271,11 @@ pub(crate) struct LaneRow {
     pub bound: f64,
 }
 
+/// `f` at the 1 nm rows 360..=830 nm: a dense table for [`dense_at`].
+pub(crate) fn dense_rows(f: impl Fn(f64) -> f64) -> [f64; DENSE_ROWS] {
+    std::array::from_fn(|k| f(LAMBDA_MIN_NM + k as f64))
+}
+
 /// A dense 1 nm table (`DENSE_ROWS` rows from 360 nm) at a lane's knot and fraction: rows
 /// `knot` and `knot + 1` interpolated linearly (the knot clamped to the table, so neither
 /// read needs a bounds check). Spectra and index tables are read this way.

@@ -3,7 +3,7 @@
 //! wavelength (spectral mode) and its linear sRGB triple (RGB mode), fixed at load time.
 
 use super::upsample::{self, Sigmoid};
-use super::{cie, color, Mode, SampledSpectrum, SampledWavelengths, DENSE_ROWS, LAMBDA_MIN_NM};
+use super::{cie, color, Mode, SampledSpectrum, SampledWavelengths, DENSE_ROWS};
 use std::sync::Arc;
 
 /// What a spectrum stands for, which decides how an RGB triple is upsampled and how a
@@ -112,13 +112,7 @@ impl Spectrum {
     fn densify(&mut self) {
         self.dense = match self.repr {
             Repr::Constant(_) => None,
-            _ => {
-                let mut t = [0.0; DENSE_ROWS];
-                for (i, v) in t.iter_mut().enumerate() {
-                    *v = self.eval(LAMBDA_MIN_NM + i as f64);
-                }
-                Some(Arc::new(t))
-            }
+            _ => Some(Arc::new(super::dense_rows(|l| self.eval(l)))),
         };
     }
 
