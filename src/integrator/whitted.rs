@@ -198,7 +198,11 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         }
         let node = self.sink.open(parent, kind, depth, ray, wl, &weight);
         let scene = self.scene;
-        let Some(sh) = scene.intersect(ray, f64::INFINITY, &mut self.stats) else {
+        let found = match media.top() {
+            Some(o) => scene.intersect_inside(o, ray, f64::INFINITY, &mut self.stats),
+            None => scene.intersect(ray, f64::INFINITY, &mut self.stats),
+        };
+        let Some(sh) = found else {
             let bg = scene.settings.background.sample(wl);
             self.sink.hit(node, None);
             self.sink.close(node, wl, &bg);

@@ -432,6 +432,7 @@ pub fn scene(f: &SceneFile, ctx: &Ctx, ior: IorResolver) -> R<Scene> {
         bvh: Default::default(),
         top_build_time: Default::default(),
         enclosing: Vec::new(),
+        alone: Vec::new(),
     };
     scene.build_accel();
     Ok(scene)

@@ -91,6 +91,13 @@ pub const POLYHEDRON_LOAD_REL: f64 = 1e-9;
 /// certain misses are misses of the object.
 pub const ENCLOSING_SPHERE_WIDEN_REL: f64 = 1e-9;
 
+/// Relative widening (dimensionless, times the box's largest coordinate magnitude) of a
+/// transparent object's world box when `Scene::alone` checks that nothing else reaches
+/// into it: objects that touch it within rounding (a glass box standing on the floor, whose
+/// bottom face and the floor plane are hit at the same t) count as reaching in, so a ray
+/// inside it still finds the nearer of the two by the walk, as before.
+pub const ALONE_BOX_WIDEN_REL: f64 = 1e-9;
+
 /// Degeneracy tolerance for polygons (dimensionless: the largest `|(b − a) × (c − a)|` over
 /// the vertices divided by the squared extent, i.e. the sine of the widest angle the
 /// vertices span). Below it the vertices are collinear to within rounding and the polygon

@@ -33,6 +33,10 @@ pub const SCENE_BVH_TRAVERSAL_COST: f64 = 0.25;
 /// tests do; and more objects make a walk pay.
 pub const SCENE_LINEAR_MAX_OBJECTS: usize = 4;
 
+/// Most (transparent object, other object) pairs `Scene::alone` is worked out for: the
+/// check is quadratic, and a scene with more transparent objects keeps none.
+pub const ALONE_MAX_PAIRS: usize = 1 << 20;
+
 /// Which light transport mode to render in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum RenderMode {
@@ -247,6 +251,12 @@ pub struct Scene {
     /// too few of them to pay (callgrind, RGB at 160×120: the peers' glass scene 198.4 M
     /// instructions with it, 195.9 M without). Set by `build_accel`.
     pub enclosing: Vec<Option<Sphere>>,
+    /// Per object, its world box when nothing else in the scene reaches into it (the
+    /// interiors of every other object's world box, and every untransformed plane, miss
+    /// it: `alone_box`), for the objects a ray can be inside (transparent ones of finite
+    /// bounds); `None` for the others. A ray from a point of that box that hits the object
+    /// hits it before anything else (`intersect_inside`). Set by `build_accel`.
+    pub alone: Vec<Option<Aabb>>,
 }
 
 impl Scene {
@@ -291,7 +301,79 @@ impl Scene {
             let bounds: Vec<Aabb> = (0..n).map(|i| self.object_bounds(i)).collect();
             Bvh::build_with_traversal_cost(&bounds, SCENE_BVH_TRAVERSAL_COST)
         };
+        self.alone = self.alone_boxes();
         self.top_build_time = start.elapsed();
+    }
+
+    /// `Scene::alone` for every object: each transparent object of finite bounds is
+    /// checked against every other object, so scenes with more than
+    /// `ALONE_MAX_PAIRS` such pairs keep none (their rays walk the tree as before).
+    fn alone_boxes(&self) -> Vec<Option<Aabb>> {
+        let n = self.objects.len();
+        let bounds: Vec<Aabb> = (0..n).map(|i| self.object_bounds(i)).collect();
+        let candidate =
+            |i: usize| bounds[i].is_finite() && self.materials[self.objects[i].material as usize].is_transparent();
+        let k = (0..n).filter(|&i| candidate(i)).count();
+        if k == 0 || k.saturating_mul(n) > ALONE_MAX_PAIRS {
+            return vec![None; n];
+        }
+        (0..n)
+            .map(|i| {
+                if !candidate(i) {
+                    return None;
+                }
+                let b = bounds[i];
+                let pad = fp::ALONE_BOX_WIDEN_REL * b.min.abs().max(b.max.abs()).max_element();
+                let wide = Aabb { min: b.min - Vec3::splat(pad), max: b.max + Vec3::splat(pad) };
+                let reached = |j: usize| {
+                    let o = &self.objects[j];
+                    match (&o.shape, &o.transform) {
+                        // A plane reaches in when it meets the widened box: its corners'
+                        // signed distances are not all of one strict sign.
+                        (Shape::Plane(p), None) => {
+                            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+                            for c in 0..8 {
+                                let q = Vec3::new(
+                                    if c & 1 == 0 { wide.min.x } else { wide.max.x },
+                                    if c & 2 == 0 { wide.min.y } else { wide.max.y },
+                                    if c & 4 == 0 { wide.min.z } else { wide.max.z },
+                                );
+                                let d = p.normal.dot(q) - p.offset;
+                                lo = lo.min(d);
+                                hi = hi.max(d);
+                            }
+                            !(hi < 0.0 || lo > 0.0)
+                        }
+                        // Any other object by its world box (infinite for unbounded
+                        // shapes): the boxes meet on every axis.
+                        _ => {
+                            let c = bounds[j];
+                            !(c.min.cmpgt(wide.max).any() || c.max.cmplt(wide.min).any())
+                        }
+                    }
+                };
+                (!(0..n).any(|j| j != i && reached(j))).then_some(b)
+            })
+            .collect()
+    }
+
+    /// The nearest hit of a ray that starts inside object `o` (the innermost medium of its
+    /// media stack). When `o` has an `alone` box holding the ray's origin, and the ray hits
+    /// `o`, that hit is the nearest in the scene: the segment from the origin to it lies in
+    /// the box (both ends do, and a box is convex), and no other object reaches into the
+    /// box. Otherwise, and when the ray misses `o`, the scene is searched as `intersect`
+    /// does.
+    #[inline]
+    pub fn intersect_inside(&self, o: u32, ray: &Ray, t_max: f64, stats: &mut Stats) -> Option<SceneHit> {
+        if let Some(Some(b)) = self.alone.get(o as usize) {
+            if b.contains(ray.origin, 0.0) {
+                stats.tests += 1;
+                if let Some(hit) = self.intersect_object(o as usize, ray, t_max) {
+                    return Some(SceneHit { hit, object: o });
+                }
+            }
+        }
+        self.intersect(ray, t_max, stats)
     }
 
     /// The hit of `ray` with object `i`, if nearer than `t_max`.
@@ -530,6 +612,50 @@ mod tests {
         assert!(s.enclosing.iter().all(Option::is_none) && s.enclosing.len() == 3);
         let many = format!("{cube}transform = [{{ rotate = [0, 1, 0, 30] }}]\n").repeat(SCENE_LINEAR_MAX_OBJECTS + 1);
         assert!(load(&many).enclosing.is_empty());
+    }
+
+    #[test]
+    fn a_transparent_object_alone_in_its_box_answers_rays_from_inside_as_the_walk() {
+        // A floating glass sphere is alone; a glass box standing on the floor plane (its
+        // bottom face on the plane) is not, nor is a glass sphere holding a small opaque
+        // one, nor the small one (inside the other's box); opaque objects get no box.
+        let glass = "[materials.glass]\ntransmit = 1.0\nior = 1.5\n";
+        let sphere =
+            |c: [f64; 3], r: f64, m: &str| format!("[[object]]\nshape = \"sphere\"\ncenter = {c:?}\nradius = {r}\n{m}");
+        let s = load(&format!(
+            "{glass}[[object]]\nshape = \"plane\"\nnormal = [0, 1, 0]\noffset = 0\n{}\
+             [[object]]\nshape = \"box\"\nmin = [-3, 0, -1]\nmax = [-2, 1, 1]\nmaterial = \"glass\"\n{}{}",
+            sphere([0.0, 2.0, 0.0], 0.8, "material = \"glass\"\n"),
+            sphere([3.0, 2.0, 0.0], 0.8, "material = \"glass\"\n"),
+            sphere([3.2, 2.1, 0.0], 0.2, ""),
+        ));
+        assert!(!s.bvh.is_flat());
+        assert_eq!(s.alone.iter().map(Option::is_some).collect::<Vec<_>>(), [false, true, false, false, false]);
+        assert_eq!(s.alone[1], Some(s.object_bounds(1)));
+        // Rays from inside each glass object: the same hit as the walk's, bit for bit.
+        // Inside the sphere that holds the small one, some rays meet the small one first.
+        let mut rng = Rng::for_pixel(11, 0);
+        let mut next = move || rng.next_f64();
+        let mut stats = Stats::default();
+        let mut first = [0usize; 5];
+        for k in 0..30_000 {
+            let o = [1usize, 2, 3][k % 3];
+            let b = s.object_bounds(o);
+            let inside = b.min + (b.max - b.min) * Vec3::new(next(), next(), next());
+            let dir = Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5);
+            if dir.length() < 1e-3 {
+                continue;
+            }
+            let ray = Ray::new(inside, dir);
+            let t_max = if k % 5 == 0 { next() } else { f64::INFINITY };
+            let (a, w) = (s.intersect_inside(o as u32, &ray, t_max, &mut stats), s.intersect(&ray, t_max, &mut stats));
+            let key = |h: Option<SceneHit>| h.map(|h| (h.object, h.hit.t.to_bits(), h.hit.uv.map(f64::to_bits)));
+            assert_eq!(key(a), key(w), "{ray:?} from inside object {o}, up to {t_max}");
+            if let Some(h) = a {
+                first[h.object as usize] += 1;
+            }
+        }
+        assert!(first[1] > 5000 && first[4] > 100, "first hits per object {first:?}");
     }
 
     #[test]
