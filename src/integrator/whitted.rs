@@ -248,7 +248,11 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         let mut left = distance;
         let mut media = media;
         for _ in 0..MAX_SHADOW_CROSSINGS {
-            let Some(sh) = scene.intersect(&ray, left, &mut self.stats) else {
+            let found = match media.top() {
+                Some(o) => scene.intersect_inside(o, &ray, left, &mut self.stats),
+                None => scene.intersect(&ray, left, &mut self.stats),
+            };
+            let Some(sh) = found else {
                 if let Some(o) = media.top() {
                     if let Some(a) = &self.material_of(o).absorption {
                         if left.is_finite() {
