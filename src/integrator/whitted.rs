@@ -199,8 +199,8 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         let node = self.sink.open(parent, kind, depth, ray, wl, &weight);
         let scene = self.scene;
         let found = match media.top() {
-            Some(o) => scene.intersect_inside(o, ray, f64::INFINITY, &mut self.stats),
-            None => scene.intersect(ray, f64::INFINITY, &mut self.stats),
+            Some(o) if !scene.alone.is_empty() => scene.intersect_inside(o, ray, f64::INFINITY, &mut self.stats),
+            _ => scene.intersect(ray, f64::INFINITY, &mut self.stats),
         };
         let Some(sh) = found else {
             let bg = scene.settings.background.sample(wl);
@@ -249,8 +249,8 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         let mut media = media;
         for _ in 0..MAX_SHADOW_CROSSINGS {
             let found = match media.top() {
-                Some(o) => scene.intersect_inside(o, &ray, left, &mut self.stats),
-                None => scene.intersect(&ray, left, &mut self.stats),
+                Some(o) if !scene.alone.is_empty() => scene.intersect_inside(o, &ray, left, &mut self.stats),
+                _ => scene.intersect(&ray, left, &mut self.stats),
             };
             let Some(sh) = found else {
                 if let Some(o) = media.top() {

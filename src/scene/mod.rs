@@ -255,7 +255,8 @@ pub struct Scene {
     /// interiors of every other object's world box, and every untransformed plane, miss
     /// it: `alone_box`), for the objects a ray can be inside (transparent ones of finite
     /// bounds); `None` for the others. A ray from a point of that box that hits the object
-    /// hits it before anything else (`intersect_inside`). Set by `build_accel`.
+    /// hits it before anything else (`intersect_inside`). Empty when no object is alone.
+    /// Set by `build_accel`.
     pub alone: Vec<Option<Aabb>>,
 }
 
@@ -315,9 +316,9 @@ impl Scene {
             |i: usize| bounds[i].is_finite() && self.materials[self.objects[i].material as usize].is_transparent();
         let k = (0..n).filter(|&i| candidate(i)).count();
         if k == 0 || k.saturating_mul(n) > ALONE_MAX_PAIRS {
-            return vec![None; n];
+            return Vec::new();
         }
-        (0..n)
+        let alone: Vec<Option<Aabb>> = (0..n)
             .map(|i| {
                 if !candidate(i) {
                     return None;
@@ -354,7 +355,14 @@ impl Scene {
                 };
                 (!(0..n).any(|j| j != i && reached(j))).then_some(b)
             })
-            .collect()
+            .collect();
+        // None alone: an empty list, so that a ray inside an object finds that out in one
+        // length check.
+        if alone.iter().all(Option::is_none) {
+            Vec::new()
+        } else {
+            alone
+        }
     }
 
     /// The nearest hit of a ray that starts inside object `o` (the innermost medium of its
@@ -632,6 +640,12 @@ mod tests {
         assert!(!s.bvh.is_flat());
         assert_eq!(s.alone.iter().map(Option::is_some).collect::<Vec<_>>(), [false, true, false, false, false]);
         assert_eq!(s.alone[1], Some(s.object_bounds(1)));
+        // With the floating sphere moved onto the floor, none is alone: the list is empty.
+        let on_floor = load(&format!(
+            "{glass}[[object]]\nshape = \"plane\"\nnormal = [0, 1, 0]\noffset = 0\n{}",
+            sphere([0.0, 0.8, 0.0], 0.8, "material = \"glass\"\n")
+        ));
+        assert!(on_floor.alone.is_empty());
         // Rays from inside each glass object: the same hit as the walk's, bit for bit.
         // Inside the sphere that holds the small one, some rays meet the small one first.
         let mut rng = Rng::for_pixel(11, 0);
