@@ -390,7 +390,11 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
                 let transmittance = if self.opts.transparent_shadows {
                     self.shadow_transmittance(&feeler, ls.distance, wl, media, li)
                 } else if match self.shadow_cache.get_mut(li) {
-                    Some(hint) => scene.occluded_hinted(&feeler, ls.distance, hint, &mut self.stats),
+                    Some(hint) => {
+                        let skip =
+                            if scene.never_returns(si.object, si.n, ls.to_light) { si.object } else { u32::MAX };
+                        scene.occluded_hinted(&feeler, ls.distance, hint, skip, &mut self.stats)
+                    }
                     None => scene.occluded(&feeler, ls.distance, &mut self.stats),
                 } {
                     SampledSpectrum::zero()

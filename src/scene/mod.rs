@@ -475,14 +475,19 @@ impl Scene {
     /// same light: Haines & Greenberg's shadow cache, "The light buffer", IEEE CG&A 6(9),
     /// 1986), and leaving there the object that blocked this one. The answer is the same as
     /// `occluded`'s; only the work to find it changes. `u32::MAX` is an empty hint.
+    /// Object `skip` is not tested (`u32::MAX`: none): the caller knows the ray cannot
+    /// meet it (`Scene::never_returns`).
     #[inline]
-    pub fn occluded_hinted(&self, ray: &Ray, t_max: f64, hint: &mut u32, stats: &mut Stats) -> bool {
-        if self.hint_occludes(*hint, ray, t_max, stats) {
+    pub fn occluded_hinted(&self, ray: &Ray, t_max: f64, hint: &mut u32, skip: u32, stats: &mut Stats) -> bool {
+        if *hint != skip && self.hint_occludes(*hint, ray, t_max, stats) {
             return true;
         }
         let mut tests = 0u64;
         let mut blocker = u32::MAX;
         let r = self.bvh.traverse_any(ray, t_max, |prim, t| {
+            if prim == skip {
+                return false;
+            }
             tests += 1;
             let hit = self.object_occludes(prim as usize, ray, t);
             if hit {
@@ -495,6 +500,21 @@ impl Scene {
             *hint = blocker;
         }
         r
+    }
+
+    /// Whether a ray that leaves the surface of object `i` at a point with outward normal
+    /// `n` along `dir` certainly never meets object `i` again: a flat object (a plane,
+    /// polygon or triangle: the ray leaves its plane for good), or a convex solid (a
+    /// sphere, box or polyhedron, under any affine map) that the ray leaves towards its
+    /// outside (n·dir > 0). The ray's origin lies off the surface on the ray's side
+    /// (`SurfaceInteraction::spawn`), so a test of the object would find nothing.
+    #[inline]
+    pub fn never_returns(&self, i: u32, n: Vec3, dir: Vec3) -> bool {
+        match self.objects[i as usize].shape {
+            Shape::Plane(_) | Shape::Polygon(_) | Shape::Triangle(_) | Shape::MeshTriangle(_) => true,
+            Shape::Sphere(_) | Shape::Box(_) | Shape::Polyhedron(_) => n.dot(dir) > 0.0,
+            _ => false,
+        }
     }
 
     /// The surface record at a hit.
