@@ -119,7 +119,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
 
     /// Radiance along a camera ray, per lane of `wl`.
     pub fn radiance<const L: usize>(&mut self, ray: &Ray, wl: &SampledWavelengths<L>) -> SampledSpectrum<L> {
-        self.trace(ray, wl, RayKind::Primary, 0, SampledSpectrum::splat(1.0), MediumStack::default(), None)
+        self.trace(ray, wl, RayKind::Primary, 0, SampledSpectrum::splat(1.0), MediumStack::default(), None, u32::MAX)
     }
 
     /// Index of the medium `media` is in, per lane.
@@ -178,7 +178,8 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         }
     }
 
-    /// The Whitted recursion for one ray.
+    /// The Whitted recursion for one ray; object `skip` (`u32::MAX`: none) is one the ray
+    /// cannot meet (`Scene::never_returns`), and is not tested.
     #[allow(clippy::too_many_arguments)]
     fn trace<const L: usize>(
         &mut self,
@@ -189,6 +190,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         weight: SampledSpectrum<L>,
         media: MediumStack,
         parent: Option<NodeId>,
+        skip: u32,
     ) -> SampledSpectrum<L> {
         match kind {
             RayKind::Primary => self.stats.primary += 1,
@@ -200,7 +202,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         let scene = self.scene;
         let found = match media.top() {
             Some(o) if !scene.alone.is_empty() => scene.intersect_inside(o, ray, f64::INFINITY, &mut self.stats),
-            _ => scene.intersect(ray, f64::INFINITY, &mut self.stats),
+            _ => scene.intersect_skipping(ray, f64::INFINITY, skip, &mut self.stats),
         };
         let Some(sh) = found else {
             let bg = scene.settings.background.sample(wl);
@@ -226,7 +228,8 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
     /// What reaches the end of a shadow feeler: straight through transparent objects (not
     /// refracted, as POV-Ray does), each crossing weighted by r_t·(1 − F) at the feeler's
     /// incidence, and Beer-Lambert attenuation inside absorbing media; zero at the first
-    /// opaque object.
+    /// opaque object. Object `skip` (`u32::MAX`: none) is one the feeler cannot meet
+    /// (`Scene::never_returns`).
     fn shadow_transmittance<const L: usize>(
         &mut self,
         feeler: &Ray,
@@ -234,23 +237,25 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         wl: &SampledWavelengths<L>,
         media: MediumStack,
         light: usize,
+        skip: u32,
     ) -> SampledSpectrum<L> {
         let scene = self.scene;
         // An opaque object anywhere on the segment makes the answer zero, whatever else
         // lies there: the opaque object that blocked the last feeler to this light is
         // tried first (the shadow cache of `Scene::occluded_hinted`).
         let hint = self.shadow_cache.get(light).copied().unwrap_or(u32::MAX);
-        if scene.hint_occludes(hint, feeler, distance, &mut self.stats) {
+        if hint != skip && scene.hint_occludes(hint, feeler, distance, &mut self.stats) {
             return SampledSpectrum::zero();
         }
         let mut t = SampledSpectrum::splat(1.0);
         let mut ray = *feeler;
         let mut left = distance;
         let mut media = media;
+        let mut skip = skip;
         for _ in 0..MAX_SHADOW_CROSSINGS {
             let found = match media.top() {
                 Some(o) if !scene.alone.is_empty() => scene.intersect_inside(o, &ray, left, &mut self.stats),
-                _ => scene.intersect(&ray, left, &mut self.stats),
+                _ => scene.intersect_skipping(&ray, left, skip, &mut self.stats),
             };
             let Some(sh) = found else {
                 if let Some(o) = media.top() {
@@ -288,6 +293,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
             }
             media = next;
             left -= si.t;
+            skip = if scene.never_returns(sh.object, si.n, ray.dir) { sh.object } else { u32::MAX };
             ray = Ray::new(si.spawn(n, ray.dir), ray.dir);
         }
         SampledSpectrum::zero()
@@ -314,16 +320,17 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
             return;
         }
         let ray_t = Ray::new(si.spawn(n, dir), dir);
+        let skip = if self.scene.never_returns(si.object, si.n, dir) { si.object } else { u32::MAX };
         if L > 1 && group.count_ones() == 1 {
             // One wavelength on its own: trace it as a one-lane packet, so its subtree does
             // one lane's arithmetic instead of L masked lanes'.
             let i = group.trailing_zeros() as usize;
             let w1 = SampledSpectrum([wt[i]]);
-            let r = self.trace(&ray_t, &wl.lane(i), RayKind::Refracted, depth + 1, w1, media_t, Some(node));
+            let r = self.trace(&ray_t, &wl.lane(i), RayKind::Refracted, depth + 1, w1, media_t, Some(node), skip);
             lt[i] = r[0];
         } else {
             let sub = wl.with_mask(group);
-            let r = self.trace(&ray_t, &sub, RayKind::Refracted, depth + 1, wt, media_t, Some(node));
+            let r = self.trace(&ray_t, &sub, RayKind::Refracted, depth + 1, wt, media_t, Some(node), skip);
             lt.merge_lanes(&r, group);
         }
     }
@@ -387,14 +394,13 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
                 let feeler = Ray::new(origin, ls.to_light);
                 self.stats.shadow += 1;
                 let sid = self.sink.open(Some(node), RayKind::Shadow, depth, &feeler, wl, &weight);
+                // The feeler cannot meet the surface it leaves when that is flat, or a
+                // convex solid it leaves outwards.
+                let skip = if scene.never_returns(si.object, si.n, ls.to_light) { si.object } else { u32::MAX };
                 let transmittance = if self.opts.transparent_shadows {
-                    self.shadow_transmittance(&feeler, ls.distance, wl, media, li)
+                    self.shadow_transmittance(&feeler, ls.distance, wl, media, li, skip)
                 } else if match self.shadow_cache.get_mut(li) {
-                    Some(hint) => {
-                        let skip =
-                            if scene.never_returns(si.object, si.n, ls.to_light) { si.object } else { u32::MAX };
-                        scene.occluded_hinted(&feeler, ls.distance, hint, skip, &mut self.stats)
-                    }
+                    Some(hint) => scene.occluded_hinted(&feeler, ls.distance, hint, skip, &mut self.stats),
                     None => scene.occluded(&feeler, ls.distance, &mut self.stats),
                 } {
                     SampledSpectrum::zero()
@@ -484,7 +490,8 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         if wr.max_in(wl.mask) * wl.share(wl.mask) >= self.opts.min_weight {
             let r = snell::reflect(d, n);
             let ray_r = Ray::new(si.spawn(n, r), r);
-            let lr = self.trace(&ray_r, wl, RayKind::Reflected, depth + 1, wr, media, Some(node));
+            let skip = if scene.never_returns(si.object, si.n, r) { si.object } else { u32::MAX };
+            let lr = self.trace(&ray_r, wl, RayKind::Reflected, depth + 1, wr, media, Some(node), skip);
             l += kr * lr;
         }
 

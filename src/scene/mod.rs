@@ -408,6 +408,13 @@ impl Scene {
     /// The nearest hit with `t < t_max`.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f64, stats: &mut Stats) -> Option<SceneHit> {
+        self.intersect_skipping(ray, t_max, u32::MAX, stats)
+    }
+
+    /// `intersect` without testing object `skip` (`u32::MAX`: none), which the caller knows
+    /// the ray cannot meet (`Scene::never_returns`): the same answer, one test fewer.
+    #[inline]
+    pub fn intersect_skipping(&self, ray: &Ray, t_max: f64, skip: u32, stats: &mut Stats) -> Option<SceneHit> {
         if self.bvh.is_flat() {
             // No nodes: the objects are tested in order (`SCENE_LINEAR_MAX_OBJECTS`), the
             // nearest kept, the first of equal distances, as the walk's leaves keep it.
@@ -416,16 +423,22 @@ impl Scene {
             let (mut best, mut t_max) = (None, t_max);
             let prims = self.bvh.always_tested();
             for &i in prims {
+                if i == skip {
+                    continue;
+                }
                 if let Some(hit) = self.intersect_object(i as usize, ray, t_max) {
                     t_max = hit.t;
                     best = Some(SceneHit { hit, object: i });
                 }
             }
-            stats.tests += prims.len() as u64;
+            stats.tests += prims.len() as u64 - u64::from((skip as usize) < prims.len());
             return best;
         }
         let mut tests = 0u64;
         let r = self.bvh.traverse_nearest(ray, t_max, |prim, t| {
+            if prim == skip {
+                return None;
+            }
             tests += 1;
             self.intersect_object(prim as usize, ray, t)
         });
@@ -690,6 +703,62 @@ mod tests {
             }
         }
         assert!(first[1] > 5000 && first[4] > 100, "first hits per object {first:?}");
+    }
+
+    #[test]
+    fn rays_leaving_a_flat_or_convex_surface_outwards_find_what_the_full_search_finds() {
+        // From points on a sphere, a turned box, a polyhedron (a tetrahedron), a plane and
+        // a turned polygon, rays in random directions (outwards and inwards): where
+        // `never_returns` says the object cannot be met again, the search without it gives
+        // the full search's answer, bit for bit. A torus (not convex) never qualifies,
+        // nor a solid left inwards (those rays meet the solid's far side first).
+        let s = load(
+            "[[object]]\nshape = \"plane\"\nnormal = [0, 1, 0]\noffset = 0\n\
+             [[object]]\nshape = \"sphere\"\ncenter = [0, 1, 0]\nradius = 0.7\n\
+             [[object]]\nshape = \"box\"\nmin = [1, 0, -0.5]\nmax = [2, 1.2, 0.5]\n\
+             transform = [{ rotate = [0, 1, 0, 25] }]\n\
+             [[object]]\nshape = \"polyhedron\"\n\
+             planes = [[0, -1, 0, 0], [0.9428, 0.3333, 0, 0.5], [-0.4714, 0.3333, 0.8165, 0.5], [-0.4714, 0.3333, -0.8165, 0.5]]\n\
+             transform = [{ translate = [-1.6, 0.2, 0.3] }]\n\
+             [[object]]\nshape = \"polygon\"\nvertices = [[-1, 0, 0], [1, 0, 0], [0, 1.5, 0]]\n\
+             transform = [{ rotate = [1, 0, 0, 20] }, { translate = [0.2, 0.3, -1.4] }]\n\
+             [[object]]\nshape = \"torus\"\nmajor_radius = 0.5\nminor_radius = 0.2\n\
+             transform = [{ translate = [0.3, 1.2, 1.5] }]\n",
+        );
+        let mut rng = Rng::for_pixel(5, 0);
+        let mut next = move || rng.next_f64();
+        let mut stats = Stats::default();
+        let (mut skipped, mut kept) = ([0usize; 6], [0usize; 6]);
+        for _ in 0..40_000 {
+            let eye = Vec3::new(next() * 8.0 - 4.0, next() * 3.0 + 0.05, next() * 8.0 - 4.0);
+            let target = Vec3::new(next() * 4.0 - 2.0, next() * 1.5, next() * 4.0 - 2.0);
+            let Some(sh) = s.intersect(&Ray::new(eye, target - eye), f64::INFINITY, &mut stats) else { continue };
+            let si = s.surface(&Ray::new(eye, target - eye), &sh);
+            let dir = Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5);
+            if dir.length() < 1e-3 {
+                continue;
+            }
+            let side = if si.n.dot(dir) > 0.0 { si.n } else { -si.n };
+            let ray = Ray::new(si.spawn(side, dir), dir);
+            let o = sh.object as usize;
+            if s.never_returns(sh.object, si.n, dir) {
+                skipped[o] += 1;
+                let key = |h: Option<SceneHit>| h.map(|h| (h.object, h.hit.t.to_bits()));
+                let (a, b) = (
+                    s.intersect_skipping(&ray, f64::INFINITY, sh.object, &mut stats),
+                    s.intersect(&ray, f64::INFINITY, &mut stats),
+                );
+                assert_eq!(key(a), key(b), "{ray:?} leaving object {o}");
+            } else {
+                kept[o] += 1;
+            }
+        }
+        // Flat objects qualify in every direction, solids only outwards, the torus never.
+        assert!(kept[0] == 0 && kept[4] == 0 && skipped[5] == 0, "skipped {skipped:?}, kept {kept:?}");
+        assert!(
+            skipped.iter().take(5).all(|&n| n > 300) && kept[1..4].iter().all(|&n| n > 300),
+            "skipped {skipped:?}, kept {kept:?}"
+        );
     }
 
     #[test]
