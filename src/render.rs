@@ -148,8 +148,15 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
     let start = Instant::now();
     let (cols, rows) = strata(s.spp.max(1));
     type TileOut = (Vec<(u32, u32, [f32; 3])>, Stats);
+    // Every tile is a job of its own (`with_max_len(1)`). Left to split the range as it
+    // likes, rayon stops splitting a thread's share once the first halves are taken, and a
+    // scene whose costly pixels lie in one part of the image leaves a thread idle: the
+    // peers' dispersed glass scene on 2 threads had one thread done at 0.53 s and the
+    // other at 0.72 s. A tile is 16×16 pixels, microseconds to milliseconds of work, so the
+    // cost of a job each is lost in it.
     let tiles: Vec<TileOut> = (0..tiles_x * tiles_y)
         .into_par_iter()
+        .with_max_len(1)
         .map(|ti| {
             let (tx, ty) = (ti % tiles_x, ti / tiles_x);
             let mut tracer = Whitted::new(scene, NoTree);
