@@ -15,6 +15,9 @@ pub struct Transform {
     pub to_object: DAffine3,
     /// (M⁻¹)ᵀ for normals, object → world.
     pub normal: DMat3,
+    /// `max_stretch`, found once: every hit on a transformed object scales its error
+    /// bound by it (three square roots a hit otherwise).
+    stretch: f64,
 }
 
 impl Transform {
@@ -30,7 +33,10 @@ impl Transform {
             return None;
         }
         let inv = m.inverse();
-        Some(Transform { to_world: m, to_object: inv, normal: inv.matrix3.transpose() })
+        let c = m.matrix3;
+        // The largest column norm times √3 bounds the largest singular value from above.
+        let stretch = c.x_axis.length().max(c.y_axis.length()).max(c.z_axis.length()) * 3f64.sqrt();
+        Some(Transform { to_world: m, to_object: inv, normal: inv.matrix3.transpose(), stretch })
     }
 
     /// A translation.
@@ -49,10 +55,9 @@ impl Transform {
     }
 
     /// An upper bound on how much object → world lengthens any vector (dimensionless).
+    #[inline]
     pub fn max_stretch(&self) -> f64 {
-        // The largest column norm times √3 bounds the largest singular value from above.
-        let m = self.to_world.matrix3;
-        m.x_axis.length().max(m.y_axis.length()).max(m.z_axis.length()) * 3f64.sqrt()
+        self.stretch
     }
 
     /// The world ray in object space; the direction is not renormalised.

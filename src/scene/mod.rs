@@ -544,7 +544,11 @@ impl Scene {
                 let local = m.ray_to_object(ray);
                 let s = o.shape.surface_with(&local, &sh.hit, want_uv);
                 let p_err = if s.p_err > 0.0 { s.p_err * m.max_stretch() } else { 0.0 };
-                (m.point_to_world(s.p), m.normal_to_world(s.n), m.normal_to_world(s.shading_n), s.uv, p_err)
+                let n = m.normal_to_world(s.n);
+                // Flat shapes and unsmoothed meshes shade with the geometric normal: one
+                // transform for both.
+                let shading_n = if s.shading_n == s.n { n } else { m.normal_to_world(s.shading_n) };
+                (m.point_to_world(s.p), n, shading_n, s.uv, p_err)
             }
         };
         SurfaceInteraction {
