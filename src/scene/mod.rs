@@ -495,10 +495,12 @@ impl Scene {
         if *hint != skip && self.hint_occludes(*hint, ray, t_max, stats) {
             return true;
         }
+        // The hint was tested and does not block: the walk skips it too.
+        let tried = *hint;
         let mut tests = 0u64;
         let mut blocker = u32::MAX;
         let r = self.bvh.traverse_any(ray, t_max, |prim, t| {
-            if prim == skip {
+            if prim == skip || prim == tried {
                 return false;
             }
             tests += 1;
