@@ -251,12 +251,12 @@ pub struct Scene {
     /// too few of them to pay (callgrind, RGB at 160×120: the peers' glass scene 198.4 M
     /// instructions with it, 195.9 M without). Set by `build_accel`.
     pub enclosing: Vec<Option<Sphere>>,
-    /// Per object, its world box when nothing else in the scene reaches into it (the
-    /// interiors of every other object's world box, and every untransformed plane, miss
-    /// it: `alone_box`), for the objects a ray can be inside (transparent ones of finite
-    /// bounds); `None` for the others. A ray from a point of that box that hits the object
-    /// hits it before anything else (`intersect_inside`). Empty when no object is alone.
-    /// Set by `build_accel`.
+    /// Per object, its world box when nothing else in the scene reaches into it (no other
+    /// object's world box, nor any untransformed plane, meets the box widened by
+    /// `fp::ALONE_BOX_WIDEN_REL`: `alone_boxes`), for the objects a ray can be inside
+    /// (transparent ones of finite bounds); `None` for the others. A ray from a point of
+    /// that box that hits the object hits it before anything else (`intersect_inside`).
+    /// Empty when no object is alone. Set by `build_accel`.
     pub alone: Vec<Option<Aabb>>,
 }
 
