@@ -311,13 +311,14 @@ impl Scene {
     /// `ALONE_MAX_PAIRS` such pairs keep none (their rays walk the tree as before).
     fn alone_boxes(&self) -> Vec<Option<Aabb>> {
         let n = self.objects.len();
-        let bounds: Vec<Aabb> = (0..n).map(|i| self.object_bounds(i)).collect();
-        let candidate =
-            |i: usize| bounds[i].is_finite() && self.materials[self.objects[i].material as usize].is_transparent();
-        let k = (0..n).filter(|&i| candidate(i)).count();
+        let transparent = |i: usize| self.materials[self.objects[i].material as usize].is_transparent();
+        // Counted before any bounds are found: most large scenes have no glass at all.
+        let k = (0..n).filter(|&i| transparent(i)).count();
         if k == 0 || k.saturating_mul(n) > ALONE_MAX_PAIRS {
             return Vec::new();
         }
+        let bounds: Vec<Aabb> = (0..n).map(|i| self.object_bounds(i)).collect();
+        let candidate = |i: usize| transparent(i) && bounds[i].is_finite();
         let alone: Vec<Option<Aabb>> = (0..n)
             .map(|i| {
                 if !candidate(i) {
