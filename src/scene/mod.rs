@@ -327,24 +327,40 @@ impl Scene {
                 let b = bounds[i];
                 let pad = fp::ALONE_BOX_WIDEN_REL * b.min.abs().max(b.max.abs()).max_element();
                 let wide = Aabb { min: b.min - Vec3::splat(pad), max: b.max + Vec3::splat(pad) };
+                // An ellipsoid (a sphere under any affine map) is strictly convex: a plane
+                // that leaves its box on one closed side touches it at one point at most,
+                // so a ray from the box cannot meet the plane before the ellipsoid except
+                // there. Other solids may share a face with the plane (a box on the floor),
+                // where the two are hit at the same t all over the face.
+                let point_contact = matches!(self.objects[i].shape, Shape::Sphere(_));
                 let reached = |j: usize| {
                     let o = &self.objects[j];
                     match (&o.shape, &o.transform) {
-                        // A plane reaches in when it meets the widened box: its corners'
-                        // signed distances are not all of one strict sign.
+                        // A plane reaches in when it meets the widened box (its corners'
+                        // signed distances are not all of one strict sign), or for an
+                        // ellipsoid when it cuts the box itself.
                         (Shape::Plane(p), None) => {
-                            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-                            for c in 0..8 {
-                                let q = Vec3::new(
-                                    if c & 1 == 0 { wide.min.x } else { wide.max.x },
-                                    if c & 2 == 0 { wide.min.y } else { wide.max.y },
-                                    if c & 4 == 0 { wide.min.z } else { wide.max.z },
-                                );
-                                let d = p.normal.dot(q) - p.offset;
-                                lo = lo.min(d);
-                                hi = hi.max(d);
+                            let side = |q: &Aabb| {
+                                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+                                for c in 0..8 {
+                                    let v = Vec3::new(
+                                        if c & 1 == 0 { q.min.x } else { q.max.x },
+                                        if c & 2 == 0 { q.min.y } else { q.max.y },
+                                        if c & 4 == 0 { q.min.z } else { q.max.z },
+                                    );
+                                    let d = p.normal.dot(v) - p.offset;
+                                    lo = lo.min(d);
+                                    hi = hi.max(d);
+                                }
+                                (lo, hi)
+                            };
+                            if point_contact {
+                                let (lo, hi) = side(&b);
+                                lo < 0.0 && hi > 0.0
+                            } else {
+                                let (lo, hi) = side(&wide);
+                                !(hi < 0.0 || lo > 0.0)
                             }
-                            !(hi < 0.0 || lo > 0.0)
                         }
                         // Any other object by its world box (infinite for unbounded
                         // shapes): the boxes meet on every axis.
@@ -680,12 +696,29 @@ mod tests {
         assert!(!s.bvh.is_flat());
         assert_eq!(s.alone.iter().map(Option::is_some).collect::<Vec<_>>(), [false, true, false, false, false]);
         assert_eq!(s.alone[1], Some(s.object_bounds(1)));
-        // With the floating sphere moved onto the floor, none is alone: the list is empty.
-        let on_floor = load(&format!(
-            "{glass}[[object]]\nshape = \"plane\"\nnormal = [0, 1, 0]\noffset = 0\n{}",
-            sphere([0.0, 0.8, 0.0], 0.8, "material = \"glass\"\n")
-        ));
-        assert!(on_floor.alone.is_empty());
+        // A sphere resting on the floor touches it at one point: alone. Sunk into the
+        // floor it is not, and with nothing alone the list is empty.
+        let floor = "[[object]]\nshape = \"plane\"\nnormal = [0, 1, 0]\noffset = 0\n";
+        let resting = load(&format!("{glass}{floor}{}", sphere([0.0, 0.8, 0.0], 0.8, "material = \"glass\"\n")));
+        assert_eq!(resting.alone, [None, Some(resting.object_bounds(1))]);
+        let sunk = load(&format!("{glass}{floor}{}", sphere([0.0, 0.7, 0.0], 0.8, "material = \"glass\"\n")));
+        assert!(sunk.alone.is_empty());
+        // From inside the resting sphere, rays towards the floor (many near the contact
+        // point) find what the full search finds.
+        let mut rng = Rng::for_pixel(13, 0);
+        let mut next = move || rng.next_f64();
+        let mut stats = Stats::default();
+        for _ in 0..20_000 {
+            let o = Vec3::new(next() - 0.5, 0.05 + next() * 1.5, next() - 0.5) * Vec3::new(0.8, 1.0, 0.8);
+            let to = Vec3::new((next() - 0.5) * 0.02, 0.0, (next() - 0.5) * 0.02);
+            let ray = Ray::new(o, to - o);
+            let key = |h: Option<SceneHit>| h.map(|h| (h.object, h.hit.t.to_bits()));
+            let (a, w) = (
+                resting.intersect_inside(1, &ray, f64::INFINITY, &mut stats),
+                resting.intersect(&ray, f64::INFINITY, &mut stats),
+            );
+            assert_eq!(key(a), key(w), "{ray:?}");
+        }
         // Rays from inside each glass object: the same hit as the walk's, bit for bit.
         // Inside the sphere that holds the small one, some rays meet the small one first.
         let mut rng = Rng::for_pixel(11, 0);
