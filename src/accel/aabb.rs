@@ -67,16 +67,17 @@ impl Aabb {
         if !self.is_finite() {
             return Aabb::infinite();
         }
-        let mut out = Aabb::EMPTY;
-        for i in 0..8 {
-            let c = Vec3::new(
-                if i & 1 == 0 { self.min.x } else { self.max.x },
-                if i & 2 == 0 { self.min.y } else { self.max.y },
-                if i & 4 == 0 { self.min.z } else { self.max.z },
-            );
-            out = out.grow(m.transform_point3(c));
-        }
-        out
+        (0..8).fold(Aabb::EMPTY, |out, i| out.grow(m.transform_point3(self.corner(i))))
+    }
+
+    /// Corner `i` of 8: bit 0 of `i` picks max x, bit 1 max y, bit 2 max z.
+    #[inline]
+    pub fn corner(&self, i: usize) -> Vec3 {
+        Vec3::new(
+            if i & 1 == 0 { self.min.x } else { self.max.x },
+            if i & 2 == 0 { self.min.y } else { self.max.y },
+            if i & 4 == 0 { self.min.z } else { self.max.z },
+        )
     }
 
     /// Parametric entry and exit `(t0, t1)` of the ray through the box, clipped to

@@ -200,11 +200,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         }
         let node = self.sink.open(parent, kind, depth, ray, wl, &weight);
         let scene = self.scene;
-        let found = match media.top() {
-            Some(o) if !scene.alone.is_empty() => scene.intersect_inside(o, ray, f64::INFINITY, &mut self.stats),
-            _ => scene.intersect_skipping(ray, f64::INFINITY, skip, &mut self.stats),
-        };
-        let Some(sh) = found else {
+        let Some(sh) = scene.intersect_from(ray, f64::INFINITY, media.top(), skip, &mut self.stats) else {
             let bg = scene.settings.background.sample(wl);
             self.sink.hit(node, None);
             self.sink.close(node, wl, &bg);
@@ -253,11 +249,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         let mut media = media;
         let mut skip = skip;
         for _ in 0..MAX_SHADOW_CROSSINGS {
-            let found = match media.top() {
-                Some(o) if !scene.alone.is_empty() => scene.intersect_inside(o, &ray, left, &mut self.stats),
-                _ => scene.intersect_skipping(&ray, left, skip, &mut self.stats),
-            };
-            let Some(sh) = found else {
+            let Some(sh) = scene.intersect_from(&ray, left, media.top(), skip, &mut self.stats) else {
                 if let Some(o) = media.top() {
                     if let Some(a) = &self.material_of(o).absorption {
                         if left.is_finite() {
@@ -293,7 +285,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
             }
             media = next;
             left -= si.t;
-            skip = if scene.never_returns(sh.object, si.n, ray.dir) { sh.object } else { u32::MAX };
+            skip = scene.skip_leaving(sh.object, si.n, ray.dir);
             ray = Ray::new(si.spawn(n, ray.dir), ray.dir);
         }
         SampledSpectrum::zero()
@@ -320,7 +312,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
             return;
         }
         let ray_t = Ray::new(si.spawn(n, dir), dir);
-        let skip = if self.scene.never_returns(si.object, si.n, dir) { si.object } else { u32::MAX };
+        let skip = self.scene.skip_leaving(si.object, si.n, dir);
         if L > 1 && group.count_ones() == 1 {
             // One wavelength on its own: trace it as a one-lane packet, so its subtree does
             // one lane's arithmetic instead of L masked lanes'.
@@ -396,7 +388,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
                 let sid = self.sink.open(Some(node), RayKind::Shadow, depth, &feeler, wl, &weight);
                 // The feeler cannot meet the surface it leaves when that is flat, or a
                 // convex solid it leaves outwards.
-                let skip = if scene.never_returns(si.object, si.n, ls.to_light) { si.object } else { u32::MAX };
+                let skip = scene.skip_leaving(si.object, si.n, ls.to_light);
                 let transmittance = if self.opts.transparent_shadows {
                     self.shadow_transmittance(&feeler, ls.distance, wl, media, li, skip)
                 } else if match self.shadow_cache.get_mut(li) {
@@ -490,7 +482,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         if wr.max_in(wl.mask) * wl.share(wl.mask) >= self.opts.min_weight {
             let r = snell::reflect(d, n);
             let ray_r = Ray::new(si.spawn(n, r), r);
-            let skip = if scene.never_returns(si.object, si.n, r) { si.object } else { u32::MAX };
+            let skip = scene.skip_leaving(si.object, si.n, r);
             let lr = self.trace(&ray_r, wl, RayKind::Reflected, depth + 1, wr, media, Some(node), skip);
             l += kr * lr;
         }

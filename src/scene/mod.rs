@@ -255,7 +255,7 @@ pub struct Scene {
     /// object's world box, nor any untransformed plane, meets the box widened by
     /// `fp::ALONE_BOX_WIDEN_REL`: `alone_boxes`), for the objects a ray can be inside
     /// (transparent ones of finite bounds); `None` for the others. A ray from a point of
-    /// that box that hits the object hits it before anything else (`intersect_inside`).
+    /// that box that hits the object hits it before anything else (`intersect_from`).
     /// Empty when no object is alone. Set by `build_accel`.
     pub alone: Vec<Option<Aabb>>,
 }
@@ -294,30 +294,30 @@ impl Scene {
     pub fn build_accel(&mut self) {
         let start = std::time::Instant::now();
         let n = self.objects.len();
+        // The world boxes, found once for the tree, the enclosing spheres and `alone`.
+        let bounds: Vec<Aabb> = (0..n).map(|i| self.object_bounds(i)).collect();
         self.enclosing.clear();
         self.bvh = if n <= SCENE_LINEAR_MAX_OBJECTS && self.objects.iter().all(|o| culls_cheaply(&o.shape)) {
-            self.enclosing = (0..n).map(|i| enclosing_sphere(&self.objects[i], self.object_bounds(i))).collect();
+            self.enclosing = self.objects.iter().zip(&bounds).map(|(o, &b)| enclosing_sphere(o, b)).collect();
             Bvh::linear(n)
         } else {
-            let bounds: Vec<Aabb> = (0..n).map(|i| self.object_bounds(i)).collect();
             Bvh::build_with_traversal_cost(&bounds, SCENE_BVH_TRAVERSAL_COST)
         };
-        self.alone = self.alone_boxes();
+        self.alone = self.alone_boxes(&bounds);
         self.top_build_time = start.elapsed();
     }
 
-    /// `Scene::alone` for every object: each transparent object of finite bounds is
-    /// checked against every other object, so scenes with more than
-    /// `ALONE_MAX_PAIRS` such pairs keep none (their rays walk the tree as before).
-    fn alone_boxes(&self) -> Vec<Option<Aabb>> {
+    /// `Scene::alone` for every object, from the objects' world boxes `bounds`: each
+    /// transparent object of finite bounds is checked against every other object, so
+    /// scenes with more than `ALONE_MAX_PAIRS` such pairs keep none (their rays walk the
+    /// tree as before).
+    fn alone_boxes(&self, bounds: &[Aabb]) -> Vec<Option<Aabb>> {
         let n = self.objects.len();
         let transparent = |i: usize| self.materials[self.objects[i].material as usize].is_transparent();
-        // Counted before any bounds are found: most large scenes have no glass at all.
         let k = (0..n).filter(|&i| transparent(i)).count();
         if k == 0 || k.saturating_mul(n) > ALONE_MAX_PAIRS {
             return Vec::new();
         }
-        let bounds: Vec<Aabb> = (0..n).map(|i| self.object_bounds(i)).collect();
         let candidate = |i: usize| transparent(i) && bounds[i].is_finite();
         let alone: Vec<Option<Aabb>> = (0..n)
             .map(|i| {
@@ -341,18 +341,9 @@ impl Scene {
                         // ellipsoid when it cuts the box itself.
                         (Shape::Plane(p), None) => {
                             let side = |q: &Aabb| {
-                                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-                                for c in 0..8 {
-                                    let v = Vec3::new(
-                                        if c & 1 == 0 { q.min.x } else { q.max.x },
-                                        if c & 2 == 0 { q.min.y } else { q.max.y },
-                                        if c & 4 == 0 { q.min.z } else { q.max.z },
-                                    );
-                                    let d = p.normal.dot(v) - p.offset;
-                                    lo = lo.min(d);
-                                    hi = hi.max(d);
-                                }
-                                (lo, hi)
+                                (0..8)
+                                    .map(|c| p.normal.dot(q.corner(c)) - p.offset)
+                                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| (lo.min(d), hi.max(d)))
                             };
                             if point_contact {
                                 let (lo, hi) = side(&b);
@@ -382,23 +373,33 @@ impl Scene {
         }
     }
 
-    /// The nearest hit of a ray that starts inside object `o` (the innermost medium of its
-    /// media stack). When `o` has an `alone` box holding the ray's origin, and the ray hits
-    /// `o`, that hit is the nearest in the scene: the segment from the origin to it lies in
-    /// the box (both ends do, and a box is convex), and no other object reaches into the
-    /// box. Otherwise, and when the ray misses `o`, the scene is searched as `intersect`
-    /// does.
+    /// The nearest hit of a secondary ray: `inside` is the object it starts inside (the
+    /// innermost medium of its media stack), `skip` one it cannot meet
+    /// (`Scene::never_returns`; `u32::MAX`: none). When `inside` has an `alone` box holding
+    /// the ray's origin, and the ray hits that object, the hit is the nearest in the scene:
+    /// the segment from the origin to it lies in the box (both ends do, and a box is
+    /// convex), and no other object reaches into the box. Otherwise, and when the ray
+    /// misses it, the scene is searched as `intersect_skipping` does.
     #[inline]
-    pub fn intersect_inside(&self, o: u32, ray: &Ray, t_max: f64, stats: &mut Stats) -> Option<SceneHit> {
-        if let Some(Some(b)) = self.alone.get(o as usize) {
-            if b.contains(ray.origin, 0.0) {
-                stats.tests += 1;
-                if let Some(hit) = self.intersect_object(o as usize, ray, t_max) {
-                    return Some(SceneHit { hit, object: o });
+    pub fn intersect_from(
+        &self,
+        ray: &Ray,
+        t_max: f64,
+        inside: Option<u32>,
+        skip: u32,
+        stats: &mut Stats,
+    ) -> Option<SceneHit> {
+        if let Some(o) = inside.filter(|_| !self.alone.is_empty()) {
+            if let Some(Some(b)) = self.alone.get(o as usize) {
+                if b.contains(ray.origin, 0.0) {
+                    stats.tests += 1;
+                    if let Some(hit) = self.intersect_object(o as usize, ray, t_max) {
+                        return Some(SceneHit { hit, object: o });
+                    }
                 }
             }
         }
-        self.intersect(ray, t_max, stats)
+        self.intersect_skipping(ray, t_max, skip, stats)
     }
 
     /// The hit of `ray` with object `i`, if nearer than `t_max`.
@@ -546,6 +547,17 @@ impl Scene {
             Shape::Plane(_) | Shape::Polygon(_) | Shape::Triangle(_) | Shape::MeshTriangle(_) => true,
             Shape::Sphere(_) | Shape::Box(_) | Shape::Polyhedron(_) => n.dot(dir) > 0.0,
             _ => false,
+        }
+    }
+
+    /// The object a ray leaving object `i` (outward normal `n`, direction `dir`) can skip:
+    /// `i` itself when it `never_returns`, else none (`u32::MAX`).
+    #[inline]
+    pub fn skip_leaving(&self, i: u32, n: Vec3, dir: Vec3) -> u32 {
+        if self.never_returns(i, n, dir) {
+            i
+        } else {
+            u32::MAX
         }
     }
 
@@ -714,7 +726,7 @@ mod tests {
             let ray = Ray::new(o, to - o);
             let key = |h: Option<SceneHit>| h.map(|h| (h.object, h.hit.t.to_bits()));
             let (a, w) = (
-                resting.intersect_inside(1, &ray, f64::INFINITY, &mut stats),
+                resting.intersect_from(&ray, f64::INFINITY, Some(1), u32::MAX, &mut stats),
                 resting.intersect(&ray, f64::INFINITY, &mut stats),
             );
             assert_eq!(key(a), key(w), "{ray:?}");
@@ -735,13 +747,18 @@ mod tests {
             }
             let ray = Ray::new(inside, dir);
             let t_max = if k % 5 == 0 { next() } else { f64::INFINITY };
-            let (a, w) = (s.intersect_inside(o as u32, &ray, t_max, &mut stats), s.intersect(&ray, t_max, &mut stats));
+            let (a, w) = (
+                s.intersect_from(&ray, t_max, Some(o as u32), u32::MAX, &mut stats),
+                s.intersect(&ray, t_max, &mut stats),
+            );
             let key = |h: Option<SceneHit>| h.map(|h| (h.object, h.hit.t.to_bits(), h.hit.uv.map(f64::to_bits)));
             assert_eq!(key(a), key(w), "{ray:?} from inside object {o}, up to {t_max}");
             if let Some(h) = a {
                 first[h.object as usize] += 1;
             }
         }
+        // Floors, not counts: the alone sphere answered many rays by itself, and the small
+        // sphere inside the other was met first often enough that a wrong shortcut shows.
         assert!(first[1] > 5000 && first[4] > 100, "first hits per object {first:?}");
     }
 
@@ -795,6 +812,7 @@ mod tests {
         }
         // Flat objects qualify in every direction, solids only outwards, the torus never.
         assert!(kept[0] == 0 && kept[4] == 0 && skipped[5] == 0, "skipped {skipped:?}, kept {kept:?}");
+        // Floors, not counts: every object was left both ways often enough to be compared.
         assert!(
             skipped.iter().take(5).all(|&n| n > 300) && kept[1..4].iter().all(|&n| n > 300),
             "skipped {skipped:?}, kept {kept:?}"
