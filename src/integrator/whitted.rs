@@ -391,13 +391,15 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
                 let skip = scene.skip_leaving(si.object, si.n, ls.to_light);
                 let transmittance = if self.opts.transparent_shadows {
                     self.shadow_transmittance(&feeler, ls.distance, wl, media, li, skip)
-                } else if match self.shadow_cache.get_mut(li) {
-                    Some(hint) => scene.occluded_hinted(&feeler, ls.distance, hint, skip, &mut self.stats),
-                    None => scene.occluded(&feeler, ls.distance, &mut self.stats),
-                } {
-                    SampledSpectrum::zero()
                 } else {
-                    SampledSpectrum::splat(1.0)
+                    // Lights past the cache's size search with an empty hint of their own.
+                    let mut none = u32::MAX;
+                    let hint = self.shadow_cache.get_mut(li).unwrap_or(&mut none);
+                    if scene.occluded_hinted(&feeler, ls.distance, hint, skip, &mut self.stats) {
+                        SampledSpectrum::zero()
+                    } else {
+                        SampledSpectrum::splat(1.0)
+                    }
                 };
                 let blocked = transmittance.max_in(wl.mask) <= 0.0;
                 self.sink.shadow(sid, li, ls.distance, blocked);
