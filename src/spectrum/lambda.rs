@@ -269,6 +269,10 @@ impl<const L: usize> SampledWavelengths<L> {
                     }
                 }
             }
+            LambdaPdf::Visible if n == L => {
+                self.fill_visible_full::<CMF>(u, cmf);
+                return;
+            }
             LambdaPdf::Visible => {
                 // The table is fetched once for all lanes.
                 let cells = visible_cells();
@@ -285,6 +289,79 @@ impl<const L: usize> SampledWavelengths<L> {
         }
         for i in n..L {
             self.set_padding(i);
+        }
+    }
+
+    /// `fill_stratified` with the visible density for a packet whose every lane carries
+    /// (n = L), the render loop's common case, after the packet's header is written: on
+    /// a CPU with AVX2 the copy of the same code compiled for it, which works on four
+    /// lanes an instruction (the loops below are written lane by lane over fixed
+    /// lengths so that the compiler can), and otherwise that code compiled for the
+    /// baseline. Both give the values of the lane-by-lane draw, bit for bit: the same
+    /// operations on each lane, in the same order (a test compares them).
+    #[inline(always)]
+    fn fill_visible_full<const CMF: bool>(&mut self, u: f64, cmf: &mut [[f64; 3]; L]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2, just checked.
+                unsafe { self.fill_visible_full_avx2::<CMF>(u, cmf) };
+                return;
+            }
+        }
+        self.fill_visible_full_lanes::<CMF>(u, cmf);
+    }
+
+    /// `fill_visible_full_lanes` compiled for AVX2.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn fill_visible_full_avx2<const CMF: bool>(&mut self, u: f64, cmf: &mut [[f64; 3]; L]) {
+        self.fill_visible_full_lanes::<CMF>(u, cmf);
+    }
+
+    /// The body of `fill_visible_full`: each step for all L lanes before the next, on
+    /// arrays, with `u` already in [0, 1].
+    #[inline(always)]
+    fn fill_visible_full_lanes<const CMF: bool>(&mut self, u: f64, cmf: &mut [[f64; 3]; L]) {
+        let cells = visible_cells();
+        let rows = super::lane_rows();
+        let inv_n = 1.0 / L as f64;
+        let mut x = [0.0; L];
+        let mut j = [0usize; L];
+        for i in 0..L {
+            // (i + u)/n ∈ [0, 1] already: no clamp.
+            x[i] = (i as f64 + u) * inv_n * VISIBLE_CELLS as f64;
+            j[i] = super::floor_index(x[i], VISIBLE_CELLS - 1);
+        }
+        let mut inv_pdf_n = [0.0; L];
+        let mut k = [0usize; L];
+        for i in 0..L {
+            // `Cell` and `visible_at_cell_position`, lane by lane.
+            let (a, b) = (cells.edge[j[i]], cells.edge[j[i] + 1]);
+            let width = b - a;
+            let inv_pdf = VISIBLE_CELLS as f64 * width;
+            let l = (a + (x[i] - j[i] as f64) * width).min(LAMBDA_MAX_NM);
+            // `set_lane_in_range` and `store_lane`.
+            let xl = l - LAMBDA_MIN_NM;
+            k[i] = super::floor_index(xl, super::DENSE_ROWS - 2);
+            self.lambda_nm[i] = l;
+            self.pdf[i] = 1.0 / inv_pdf;
+            self.frac[i] = xl - k[i] as f64;
+            self.knot[i] = k[i] as u16;
+            inv_pdf_n[i] = inv_pdf * inv_n;
+        }
+        for i in 0..L {
+            let f = self.frac[i];
+            let (r0, r1) = (&rows[k[i]], &rows[k[i] + 1]);
+            let (b0, b1) = (r0.bound, r1.bound);
+            self.imp[i] = (b0 + (b1 - b0) * f) * inv_pdf_n[i];
+            if CMF {
+                let (a, b) = (r0.xyz, r1.xyz);
+                cmf[i] = [a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f, a[2] + (b[2] - a[2]) * f];
+            }
         }
     }
 
@@ -548,6 +625,33 @@ mod tests {
                 let u = rng.next_f64();
                 assert_eq!(SampledWavelengths::<16>::sample(n, u, *s), through_from_lambdas::<16>(n, u, *s));
             }
+        }
+    }
+
+    #[test]
+    fn the_full_packet_draw_is_the_lane_by_lane_draw_in_both_compilations() {
+        // Eight lanes of eight by the visible density take `fill_visible_full` (on AVX2
+        // machines its AVX2 copy): its baseline body, called directly, and the dispatched
+        // draw both give the packet built lane by lane, and the film's CIE functions
+        // `lane_cmf` finds for it, bit for bit (edges of u included).
+        let mut rng = Rng::for_pixel(11, 5);
+        for k in 0..5000 {
+            let u = match k {
+                0 => 0.0,
+                1 => 1.0 - f64::EPSILON / 2.0,
+                2 => 1.0,
+                _ => rng.next_f64(),
+            };
+            let want = through_from_lambdas::<8>(8, u, ALL[3]);
+            let want_cmf = crate::spectrum::lane_cmf(&want);
+            let mut wl = SampledWavelengths::<8>::sample(3, 0.4, ALL[1]);
+            let mut cmf = [[-1.0; 3]; 8];
+            wl.resample_with_cmf(8, u, ALL[3], &mut cmf);
+            assert_eq!((wl, cmf), (want, want_cmf), "u = {u}");
+            let mut base = SampledWavelengths::<8>::sample(8, 0.4, ALL[1]);
+            let mut base_cmf = [[-1.0; 3]; 8];
+            base.fill_visible_full_lanes::<true>(u, &mut base_cmf);
+            assert_eq!((base, base_cmf), (want, want_cmf), "u = {u}");
         }
     }
 
