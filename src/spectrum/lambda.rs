@@ -263,7 +263,7 @@ impl<const L: usize> SampledWavelengths<L> {
             LambdaPdf::Uniform => {
                 for i in 0..n {
                     let l = LAMBDA_MIN_NM + (i as f64 + u) * inv_n * RANGE_NM;
-                    self.set_lane_in_range(i, l.min(LAMBDA_MAX_NM), 1.0 / RANGE_NM, RANGE_NM * inv_n, rows);
+                    self.set_lane_in_range(i, l.min(LAMBDA_MAX_NM), RANGE_NM * inv_n, rows);
                     if CMF {
                         cmf[i] = super::row_cmf(rows, self.knot[i], self.frac[i]);
                     }
@@ -280,7 +280,7 @@ impl<const L: usize> SampledWavelengths<L> {
                     // (i + u)/n ∈ [0, 1] already: no clamp.
                     let x = (i as f64 + u) * inv_n * VISIBLE_CELLS as f64;
                     let (l, c) = visible_at_cell_position(cells, x);
-                    self.set_lane_in_range(i, l, c.pdf, c.inv_pdf * inv_n, rows);
+                    self.set_lane_in_range(i, l, c.inv_pdf * inv_n, rows);
                     if CMF {
                         cmf[i] = super::row_cmf(rows, self.knot[i], self.frac[i]);
                     }
@@ -348,10 +348,10 @@ impl<const L: usize> SampledWavelengths<L> {
             let xl = l - LAMBDA_MIN_NM;
             k[i] = super::floor_index(xl, super::DENSE_ROWS - 2);
             self.lambda_nm[i] = l;
-            self.pdf[i] = 1.0 / inv_pdf;
+            inv_pdf_n[i] = inv_pdf * inv_n;
+            self.weight[i] = inv_pdf_n[i];
             self.frac[i] = xl - k[i] as f64;
             self.knot[i] = k[i] as u16;
-            inv_pdf_n[i] = inv_pdf * inv_n;
         }
         for i in 0..L {
             let f = self.frac[i];
@@ -511,10 +511,11 @@ mod tests {
         (0..rows - 1).map(|k| 0.5 * (cie::cmf_row(k)[1] + cie::cmf_row(k + 1)[1])).sum()
     }
 
-    /// One packet's estimate of ∫ȳ for a constant spectrum 1: (1/n)·Σ ȳ(λᵢ)/pᵢ.
+    /// One packet's estimate of ∫ȳ for a constant spectrum 1: (1/n)·Σ ȳ(λᵢ)/pᵢ, the
+    /// lanes' weights being 1/(pᵢ·n).
     fn estimate<const L: usize>(n: usize, u: f64, s: WavelengthSampling) -> f64 {
         let wl = SampledWavelengths::<L>::sample(n, u, s);
-        (0..n).map(|i| ybar(&wl, i) / wl.pdf[i]).sum::<f64>() / n as f64
+        (0..n).map(|i| ybar(&wl, i) * wl.weight[i]).sum::<f64>()
     }
 
     #[test]
@@ -681,7 +682,7 @@ mod tests {
         wl.resample(3, 0.2, ALL[3]);
         assert_eq!((wl.lanes, wl.mask), (3, 0b111));
         assert_eq!(
-            (&wl.pdf[3..], &wl.imp[3..], &wl.lambda_nm[3..]),
+            (&wl.weight[3..], &wl.imp[3..], &wl.lambda_nm[3..]),
             (&[0.0; 5][..], &[0.0; 5][..], &[LAMBDA_MIN_NM; 5][..])
         );
     }
@@ -694,7 +695,7 @@ mod tests {
         let want = [783.0, 430.5, 548.0, 665.5];
         for i in 0..4 {
             assert!((wl.lambda_nm[i] - want[i]).abs() < 1e-9, "{:?}", wl.lambda_nm);
-            assert!((wl.pdf[i] - 1.0 / 470.0).abs() < 1e-15);
+            assert!((wl.weight[i] - 470.0 / 4.0).abs() < 1e-12);
         }
         let strat = WavelengthSampling { placement: Placement::Stratified, pdf: LambdaPdf::Uniform };
         let s = SampledWavelengths::<4>::sample(4, 0.6, strat);
@@ -709,6 +710,7 @@ mod tests {
         // Hero lanes share the balance-heuristic density; padding lanes carry nothing.
         let v = SampledWavelengths::<8>::sample(5, 0.3, WavelengthSampling { pdf: LambdaPdf::Visible, ..hero });
         let mean: f64 = (0..5).map(|i| LambdaPdf::Visible.pdf(v.lambda_nm[i])).sum::<f64>() / 5.0;
-        assert!((0..5).all(|i| (v.pdf[i] - mean).abs() < 1e-15) && v.pdf[5] == 0.0 && v.carrying() == 5);
+        assert!((0..5).all(|i| (1.0 / (v.weight[i] * 5.0) - mean).abs() < 1e-15));
+        assert!(v.weight[5] == 0.0 && v.carrying() == 5);
     }
 }

@@ -45,8 +45,11 @@ pub enum Mode {
 pub struct SampledWavelengths<const L: usize> {
     /// Wavelength of each lane (nm).
     pub lambda_nm: [f64; L],
-    /// Sampling density of each lane (1/nm); 0 for a padding lane that carries nothing.
-    pub pdf: [f64; L],
+    /// Per lane, 1/(pᵢ·n) (nm): pᵢ the lane's sampling density (1/nm), n the carrying
+    /// lanes; what the film weighs the lane's radiance by, so that no division is left
+    /// for the draw or the film. 0 for a padding lane that carries nothing; 1 for the
+    /// lanes of an RGB packet, which the film does not weigh.
+    pub weight: [f64; L],
     /// Bit `i` set when lane `i` travels with this ray. A packet that splits at a
     /// dispersive interface hands each child the lanes that follow its direction.
     pub mask: u64,
@@ -82,7 +85,7 @@ impl<const L: usize> SampledWavelengths<L> {
         let rows = lane_rows();
         let inv_n = 1.0 / lanes.max(1) as f64;
         for i in 0..L {
-            wl.set_lane(i, lambda_nm[i], pdf[i], inv_pdf[i] * inv_n, rows);
+            wl.set_lane(i, lambda_nm[i], inv_pdf[i] * inv_n, rows);
         }
         wl
     }
@@ -93,7 +96,7 @@ impl<const L: usize> SampledWavelengths<L> {
     pub(crate) fn spectral_empty(lanes: u16, mask: u64) -> Self {
         SampledWavelengths {
             lambda_nm: [LAMBDA_MIN_NM; L],
-            pdf: [0.0; L],
+            weight: [0.0; L],
             mask,
             mode: Mode::Spectral,
             knot: [0; L],
@@ -103,68 +106,46 @@ impl<const L: usize> SampledWavelengths<L> {
         }
     }
 
-    /// Lane `i` as padding: 360 nm, zero density, importance and fraction, as in
+    /// Lane `i` as padding: 360 nm, zero weight, importance and fraction, as in
     /// `spectral_empty`.
     #[inline(always)]
     pub(crate) fn set_padding(&mut self, i: usize) {
         self.lambda_nm[i] = LAMBDA_MIN_NM;
-        self.pdf[i] = 0.0;
+        self.weight[i] = 0.0;
         self.knot[i] = 0;
         self.frac[i] = 0.0;
         self.imp[i] = 0.0;
     }
 
-    /// Lane `i` at `lambda_nm` with density `pdf`, and 1/(pdf·n) for its importance, n
-    /// the carrying lanes (the bound of [`LaneRow`] interpolated at the lane's knot).
+    /// Lane `i` at `lambda_nm` with weight `inv_pdf_n` = 1/(p·n), p its density and n
+    /// the carrying lanes, which also scales its importance (the bound of [`LaneRow`]
+    /// interpolated at the lane's knot).
     #[inline(always)]
-    pub(crate) fn set_lane(
-        &mut self,
-        i: usize,
-        lambda_nm: f64,
-        pdf: f64,
-        inv_pdf_n: f64,
-        rows: &[LaneRow; DENSE_ROWS],
-    ) {
+    pub(crate) fn set_lane(&mut self, i: usize, lambda_nm: f64, inv_pdf_n: f64, rows: &[LaneRow; DENSE_ROWS]) {
         // x ∈ [0, 470] (NaN → 0 by the cast); the cast to i32, cheaper than to usize
         // on x86-64, is a floor there.
         let x = (lambda_nm - LAMBDA_MIN_NM).clamp(0.0, LAMBDA_MAX_NM - LAMBDA_MIN_NM);
         let k = ((x as i32).max(0) as usize).min(DENSE_ROWS - 2);
-        self.store_lane(i, lambda_nm, pdf, x, k, inv_pdf_n, rows);
+        self.store_lane(i, lambda_nm, x, k, inv_pdf_n, rows);
     }
 
     /// `set_lane` for a wavelength known to lie in [360, 830] nm (not NaN): the same
     /// values without the clamp.
     #[inline(always)]
-    pub(crate) fn set_lane_in_range(
-        &mut self,
-        i: usize,
-        lambda_nm: f64,
-        pdf: f64,
-        inv_pdf_n: f64,
-        rows: &[LaneRow; DENSE_ROWS],
-    ) {
+    pub(crate) fn set_lane_in_range(&mut self, i: usize, lambda_nm: f64, inv_pdf_n: f64, rows: &[LaneRow; DENSE_ROWS]) {
         debug_assert!((LAMBDA_MIN_NM..=LAMBDA_MAX_NM).contains(&lambda_nm));
         let x = lambda_nm - LAMBDA_MIN_NM;
         let k = floor_index(x, DENSE_ROWS - 2);
-        self.store_lane(i, lambda_nm, pdf, x, k, inv_pdf_n, rows);
+        self.store_lane(i, lambda_nm, x, k, inv_pdf_n, rows);
     }
 
     /// The lane's fields from its offset x = λ − 360 nm and the row k below it.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn store_lane(
-        &mut self,
-        i: usize,
-        lambda_nm: f64,
-        pdf: f64,
-        x: f64,
-        k: usize,
-        inv_pdf_n: f64,
-        rows: &[LaneRow; DENSE_ROWS],
-    ) {
+    fn store_lane(&mut self, i: usize, lambda_nm: f64, x: f64, k: usize, inv_pdf_n: f64, rows: &[LaneRow; DENSE_ROWS]) {
         let f = x - k as f64;
         self.lambda_nm[i] = lambda_nm;
-        self.pdf[i] = pdf;
+        self.weight[i] = inv_pdf_n;
         self.knot[i] = k as u16;
         self.frac[i] = f;
         let (b0, b1) = (rows[k].bound, rows[k + 1].bound);
@@ -178,7 +159,7 @@ impl<const L: usize> SampledWavelengths<L> {
         let mut wl = Self::spectral_empty(L as u16, lane_mask(L));
         let rows = lane_rows();
         for (i, &l) in RGB_LANE_LAMBDA_NM.iter().enumerate().take(L) {
-            wl.set_lane(i, l, 1.0, 0.0, rows);
+            wl.set_lane(i, l, 1.0, rows);
         }
         wl.mode = Mode::Rgb;
         wl.imp = [1.0; L];
@@ -210,7 +191,7 @@ impl<const L: usize> SampledWavelengths<L> {
     pub fn lane(&self, i: usize) -> SampledWavelengths<1> {
         SampledWavelengths {
             lambda_nm: [self.lambda_nm[i]],
-            pdf: [self.pdf[i]],
+            weight: [self.weight[i]],
             mask: 1,
             mode: self.mode,
             knot: [self.knot[i]],
@@ -303,19 +284,19 @@ pub fn lane_cmf<const L: usize>(wl: &SampledWavelengths<L>) -> [[f64; 3]; L] {
 
 /// XYZ of a spectral packet's radiance `l`, given its lanes' CIE functions `cmf`
 /// ([`lane_cmf`], or as a redraw found them): Σ over carrying lanes of
-/// sanitize(Lᵢ)/(pᵢ·n) · c̄(λᵢ), n the carrying lanes. Lanes of zero density are skipped.
+/// sanitize(Lᵢ)·wᵢ · c̄(λᵢ), wᵢ = 1/(pᵢ·n) the lane's weight, n the carrying lanes.
+/// Padding lanes (weight 0) are skipped.
 #[inline(always)]
 pub fn project_lanes<const L: usize>(
     wl: &SampledWavelengths<L>,
     l: &SampledSpectrum<L>,
     cmf: &[[f64; 3]; L],
 ) -> [f64; 3] {
-    let n = wl.carrying() as f64;
     let mut xyz = [0.0; 3];
     for i in 0..L {
-        if wl.pdf[i] > 0.0 {
+        if wl.weight[i] > 0.0 {
             let c = cmf[i];
-            let w = crate::math::fp::sanitize(l[i]) / (wl.pdf[i] * n);
+            let w = crate::math::fp::sanitize(l[i]) * wl.weight[i];
             xyz[0] += w * c[0];
             xyz[1] += w * c[1];
             xyz[2] += w * c[2];
@@ -518,7 +499,7 @@ mod tests {
     fn a_split_lane_keeps_its_share_and_importance() {
         let wl = SampledWavelengths::<8>::stratified(8, 0.5);
         let one = wl.lane(3);
-        assert_eq!((one.lambda_nm[0], one.pdf[0], one.mask), (wl.lambda_nm[3], wl.pdf[3], 1));
+        assert_eq!((one.lambda_nm[0], one.weight[0], one.mask), (wl.lambda_nm[3], wl.weight[3], 1));
         assert_eq!(one.carrying(), 8);
         assert_eq!(one.share(1), 1.0 / 8.0);
         assert_eq!(wl.share(wl.mask), 1.0);
@@ -546,7 +527,7 @@ mod tests {
         let step = 470.0 / 8.0;
         for i in 0..8 {
             assert!((wl.lambda_nm[i] - (360.0 + (i as f64 + 0.5) * step)).abs() < 1e-12);
-            assert!((wl.pdf[i] - 1.0 / 470.0).abs() < 1e-15);
+            assert!((wl.weight[i] - 470.0 / 8.0).abs() < 1e-12);
         }
         let padded = SampledWavelengths::<8>::stratified(5, 0.0);
         assert_eq!(padded.carrying(), 5);
