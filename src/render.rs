@@ -14,7 +14,7 @@ use crate::integrator::{NoTree, Whitted};
 use crate::math::fp;
 use crate::sampling::{strata, Rng};
 use crate::scene::{RenderMode, Scene, Stats};
-use crate::spectrum::{color, Mode, Placement, SampledWavelengths, WavelengthSampling};
+use crate::spectrum::{Mode, Placement, SampledWavelengths, WavelengthSampling};
 use std::time::{Duration, Instant};
 
 /// Tile side (pixels).
@@ -96,7 +96,8 @@ pub fn packet<const L: usize>(mode: Mode, n: usize, u: f64, strategy: Wavelength
     }
 }
 
-/// `packet` redrawn in place for sample `u`, with its lanes' CIE functions in `cmf` for
+/// `packet` redrawn in place for sample `u`, with its lanes' colour-matching functions
+/// (of the linear sRGB primaries, [`crate::spectrum::lane_cmf`]) in `cmf` for
 /// [`to_linear_srgb_with`]: an RGB packet is the same for every sample and stays as it is
 /// (and needs no `cmf`).
 #[inline(always)]
@@ -113,8 +114,8 @@ pub fn repacket<const L: usize>(
     }
 }
 
-/// Radiance of a packet as linear sRGB: in spectral mode projected on the CIE functions
-/// of its lanes, `cmf` (`repacket` finds them as it draws the lanes, from the 1 nm rows
+/// Radiance of a packet as linear sRGB: in spectral mode projected on the sRGB primaries'
+/// colour-matching functions at its lanes, `cmf` (`repacket` finds them as it draws the lanes, from the 1 nm rows
 /// it reads for their importance; [`crate::spectrum::lane_cmf`] finds them for any
 /// packet), in RGB mode the three channels (`cmf` unused).
 #[inline]
@@ -125,7 +126,7 @@ pub fn to_linear_srgb_with<const L: usize>(
 ) -> [f64; 3] {
     match wl.mode {
         Mode::Rgb => [fp::sanitize(l[0]), fp::sanitize(l[1]), fp::sanitize(l[2])],
-        Mode::Spectral => color::xyz_to_linear_srgb(crate::spectrum::project_lanes(wl, l, cmf)),
+        Mode::Spectral => crate::spectrum::project_lanes(wl, l, cmf),
     }
 }
 

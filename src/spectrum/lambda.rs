@@ -246,7 +246,7 @@ impl<const L: usize> SampledWavelengths<L> {
     /// loop's packet is neither built in a temporary and copied (288 bytes for eight
     /// lanes, a `memcpy` call a sample) nor cleared before it is filled.
     ///
-    /// With `CMF`, `cmf` receives each carrying lane's CIE 1931 functions as
+    /// With `CMF`, `cmf` receives each carrying lane's colour-matching functions as
     /// [`super::lane_cmf`] finds them, read from the rows the lane's importance bound was
     /// just read from (padding lanes' entries are left as they are).
     #[inline(always)]
@@ -359,7 +359,7 @@ impl<const L: usize> SampledWavelengths<L> {
             let (b0, b1) = (r0.bound, r1.bound);
             self.imp[i] = (b0 + (b1 - b0) * f) * inv_pdf_n[i];
             if CMF {
-                let (a, b) = (r0.xyz, r1.xyz);
+                let (a, b) = (r0.rgb, r1.rgb);
                 cmf[i] = [a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f, a[2] + (b[2] - a[2]) * f];
             }
         }

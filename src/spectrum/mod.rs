@@ -237,17 +237,19 @@ impl<const L: usize> SampledWavelengths<L> {
 
 /// What a lane needs of the 1 nm row k (λ = 360 + k nm), in one 32-byte record so that
 /// two rows share a cache line and the packet's draw and the film's projection of the
-/// same lane read the same lines: the CIE 1931 functions x̄, ȳ, z̄ (as `cie::cmf_row`) and
-/// the importance bound, max_j Σ_c |M_jc|·c̄_c(λ_k): how much a unit of radiance at that
-/// wavelength moves any linear sRGB channel (M the XYZ → sRGB matrix). Each channel's
+/// same lane read the same lines: the colour-matching functions of the linear sRGB
+/// primaries r̄, ḡ, b̄ = M·(x̄, ȳ, z̄) (M the XYZ → sRGB matrix, x̄ȳz̄ the CIE 1931
+/// functions as `cie::cmf_row`), so that the film weighs a lane straight into linear
+/// sRGB with no matrix a sample, and the importance bound, max_j Σ_c |M_jc|·c̄_c(λ_k):
+/// how much a unit of radiance at that wavelength moves any linear sRGB channel. Each channel's
 /// bound is linear in c̄ and their maximum is convex, so the linear interpolation of the
 /// rows bounds it from above between rows too. (In separate tables the two lookups took
 /// 579 K first-level read misses in cachegrind, whitted1980 at 160×120; merged, 378 K.)
 #[derive(Clone, Copy, Debug, Default)]
 #[repr(C, align(32))]
 pub(crate) struct LaneRow {
-    /// x̄, ȳ, z̄ at the row.
-    pub xyz: [f64; 3],
+    /// r̄, ḡ, b̄ at the row: M·(x̄, ȳ, z̄).
+    pub rgb: [f64; 3],
     /// The importance bound at the row.
     pub bound: f64,
 }
@@ -266,43 +268,45 @@ pub(crate) fn dense_at(d: &[f64; DENSE_ROWS], knot: u16, frac: f64) -> f64 {
     d[k] + (d[k + 1] - d[k]) * frac
 }
 
-/// x̄, ȳ, z̄ at the knot and fraction of a lane: the 1 nm rows `knot` and `knot + 1`
-/// interpolated linearly (the knot clamped to the table, as every lookup does).
+/// r̄, ḡ, b̄ (the sRGB primaries' colour-matching functions) at the knot and fraction of
+/// a lane: the 1 nm rows `knot` and `knot + 1` interpolated linearly (the knot clamped
+/// to the table, as every lookup does).
 #[inline(always)]
 pub(crate) fn row_cmf(rows: &[LaneRow; DENSE_ROWS], knot: u16, frac: f64) -> [f64; 3] {
     let k = (knot as usize).min(DENSE_ROWS - 2);
-    let (a, b) = (rows[k].xyz, rows[k + 1].xyz);
+    let (a, b) = (rows[k].rgb, rows[k + 1].rgb);
     [a[0] + (b[0] - a[0]) * frac, a[1] + (b[1] - a[1]) * frac, a[2] + (b[2] - a[2]) * frac]
 }
 
-/// Per lane of a packet, the CIE 1931 functions at its wavelength (padding lanes
-/// included): what the film weighs the lane's radiance by.
+/// Per lane of a packet, the sRGB primaries' colour-matching functions r̄, ḡ, b̄ at its
+/// wavelength (padding lanes included): what the film weighs the lane's radiance by.
 pub fn lane_cmf<const L: usize>(wl: &SampledWavelengths<L>) -> [[f64; 3]; L] {
     let rows = lane_rows();
     std::array::from_fn(|i| row_cmf(rows, wl.knot[i], wl.frac[i]))
 }
 
-/// XYZ of a spectral packet's radiance `l`, given its lanes' CIE functions `cmf`
-/// ([`lane_cmf`], or as a redraw found them): Σ over carrying lanes of
-/// sanitize(Lᵢ)·wᵢ · c̄(λᵢ), wᵢ = 1/(pᵢ·n) the lane's weight, n the carrying lanes.
-/// Padding lanes (weight 0) are skipped.
+/// Linear sRGB of a spectral packet's radiance `l`, given its lanes' colour-matching
+/// functions `cmf` ([`lane_cmf`], or as a redraw found them): Σ over carrying lanes of
+/// sanitize(Lᵢ)·wᵢ · (r̄, ḡ, b̄)(λᵢ), wᵢ = 1/(pᵢ·n) the lane's weight, n the carrying
+/// lanes; the same as M·XYZ of the CIE projection, M applied to the rows instead of to
+/// every sample. Padding lanes (weight 0) are skipped.
 #[inline(always)]
 pub fn project_lanes<const L: usize>(
     wl: &SampledWavelengths<L>,
     l: &SampledSpectrum<L>,
     cmf: &[[f64; 3]; L],
 ) -> [f64; 3] {
-    let mut xyz = [0.0; 3];
+    let mut rgb = [0.0; 3];
     for i in 0..L {
         if wl.weight[i] > 0.0 {
             let c = cmf[i];
             let w = crate::math::fp::sanitize(l[i]) * wl.weight[i];
-            xyz[0] += w * c[0];
-            xyz[1] += w * c[1];
-            xyz[2] += w * c[2];
+            rgb[0] += w * c[0];
+            rgb[1] += w * c[1];
+            rgb[2] += w * c[2];
         }
     }
-    xyz
+    rgb
 }
 
 /// The rows of [`LaneRow`], 360..=830 nm.
@@ -312,7 +316,7 @@ pub(crate) fn lane_rows() -> &'static [LaneRow; DENSE_ROWS] {
         let mut rows = [LaneRow::default(); DENSE_ROWS];
         for (k, r) in rows.iter_mut().enumerate() {
             let c = cie::cmf_row(k);
-            r.xyz = c;
+            r.rgb = color::xyz_to_linear_srgb(c);
             r.bound = color::XYZ_TO_SRGB
                 .iter()
                 .map(|m| m[0].abs() * c[0] + m[1].abs() * c[1] + m[2].abs() * c[2])
