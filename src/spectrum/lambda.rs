@@ -605,18 +605,24 @@ mod tests {
         SampledWavelengths::from_lambdas(lambda_nm, pdf, inv_pdf, lane_mask(n))
     }
 
+    /// The sample offset of draw `k` of a test: the ends of [0, 1] and the largest value
+    /// below 1 first, then random ones.
+    fn edge_or_random_u(k: usize, rng: &mut Rng) -> f64 {
+        match k {
+            0 => 0.0,
+            1 => 1.0 - f64::EPSILON / 2.0,
+            2 => 1.0,
+            _ => rng.next_f64(),
+        }
+    }
+
     #[test]
     fn one_pass_packets_are_the_packets_of_their_lanes_bit_for_bit() {
         let mut rng = Rng::for_pixel(7, 0);
         for s in &ALL[..4] {
             for n in 1..=8usize {
                 for k in 0..2000 {
-                    let u = match k {
-                        0 => 0.0,
-                        1 => 1.0 - f64::EPSILON / 2.0,
-                        2 => 1.0,
-                        _ => rng.next_f64(),
-                    };
+                    let u = edge_or_random_u(k, &mut rng);
                     assert_eq!(
                         SampledWavelengths::<8>::sample(n, u, *s),
                         through_from_lambdas::<8>(n, u, *s),
@@ -633,16 +639,11 @@ mod tests {
     fn the_full_packet_draw_is_the_lane_by_lane_draw_in_both_compilations() {
         // Eight lanes of eight by the visible density take `fill_visible_full` (on AVX2
         // machines its AVX2 copy): its baseline body, called directly, and the dispatched
-        // draw both give the packet built lane by lane, and the film's CIE functions
+        // draw both give the packet built lane by lane, and the colour-matching functions
         // `lane_cmf` finds for it, bit for bit (edges of u included).
         let mut rng = Rng::for_pixel(11, 5);
         for k in 0..5000 {
-            let u = match k {
-                0 => 0.0,
-                1 => 1.0 - f64::EPSILON / 2.0,
-                2 => 1.0,
-                _ => rng.next_f64(),
-            };
+            let u = edge_or_random_u(k, &mut rng);
             let want = through_from_lambdas::<8>(8, u, ALL[3]);
             let want_cmf = crate::spectrum::lane_cmf(&want);
             let mut wl = SampledWavelengths::<8>::sample(3, 0.4, ALL[1]);
