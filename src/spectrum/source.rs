@@ -217,18 +217,26 @@ impl Spectrum {
     /// 1.26 M against 0.49 M), which cost more than the instructions saved.
     #[inline]
     fn sample_spectral<const L: usize>(&self, wl: &SampledWavelengths<L>) -> SampledSpectrum<L> {
-        let mut out = [0.0; L];
         match &self.dense {
             Some(d) => {
+                let mut out = [0.0; L];
                 for i in 0..L {
                     out[i] = super::dense_at(d, wl.knot[i], wl.frac[i]);
                 }
+                SampledSpectrum(out)
             }
-            None => {
-                for i in 0..L {
-                    out[i] = self.eval(wl.lambda_nm[i]);
-                }
-            }
+            None => self.eval_lanes(wl),
+        }
+    }
+
+    /// `sample_spectral` of a spectrum without a dense table, lane by lane through `eval`:
+    /// out of line, so that the table lookups, the common case, keep a small frame.
+    #[cold]
+    #[inline(never)]
+    fn eval_lanes<const L: usize>(&self, wl: &SampledWavelengths<L>) -> SampledSpectrum<L> {
+        let mut out = [0.0; L];
+        for i in 0..L {
+            out[i] = self.eval(wl.lambda_nm[i]);
         }
         SampledSpectrum(out)
     }
