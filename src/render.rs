@@ -115,9 +115,9 @@ pub fn repacket<const L: usize>(
 }
 
 /// Radiance of a packet as linear sRGB: in spectral mode projected on the sRGB primaries'
-/// colour-matching functions at its lanes, `cmf` (`repacket` finds them as it draws the lanes, from the 1 nm rows
-/// it reads for their importance; [`crate::spectrum::lane_cmf`] finds them for any
-/// packet), in RGB mode the three channels (`cmf` unused).
+/// colour-matching functions at its lanes, `cmf` (`repacket` finds them as it draws the
+/// lanes, from the 1 nm rows it reads for their importance; [`crate::spectrum::lane_cmf`]
+/// finds them for any packet), in RGB mode the three channels (`cmf` unused).
 #[inline]
 pub fn to_linear_srgb_with<const L: usize>(
     wl: &SampledWavelengths<L>,

@@ -329,38 +329,26 @@ impl<const L: usize> SampledWavelengths<L> {
         let cells = visible_cells();
         let rows = super::lane_rows();
         let inv_n = 1.0 / L as f64;
-        let mut x = [0.0; L];
-        let mut j = [0usize; L];
-        for i in 0..L {
-            // (i + u)/n ∈ [0, 1] already: no clamp.
-            x[i] = (i as f64 + u) * inv_n * VISIBLE_CELLS as f64;
-            j[i] = super::floor_index(x[i], VISIBLE_CELLS - 1);
-        }
-        let mut inv_pdf_n = [0.0; L];
         let mut k = [0usize; L];
         for i in 0..L {
-            // `Cell` and `visible_at_cell_position`, lane by lane.
-            let (a, b) = (cells.edge[j[i]], cells.edge[j[i] + 1]);
-            let width = b - a;
-            let inv_pdf = VISIBLE_CELLS as f64 * width;
-            let l = (a + (x[i] - j[i] as f64) * width).min(LAMBDA_MAX_NM);
-            // `set_lane_in_range` and `store_lane`.
+            // (i + u)/n ∈ [0, 1] already: no clamp.
+            let x = (i as f64 + u) * inv_n * VISIBLE_CELLS as f64;
+            let (l, c) = visible_at_cell_position(cells, x);
+            // `set_lane_in_range` without its importance, which the next pass finds.
             let xl = l - LAMBDA_MIN_NM;
             k[i] = super::floor_index(xl, super::DENSE_ROWS - 2);
             self.lambda_nm[i] = l;
-            inv_pdf_n[i] = inv_pdf * inv_n;
-            self.weight[i] = inv_pdf_n[i];
+            self.weight[i] = c.inv_pdf * inv_n;
             self.frac[i] = xl - k[i] as f64;
             self.knot[i] = k[i] as u16;
         }
         for i in 0..L {
             let f = self.frac[i];
-            let (r0, r1) = (&rows[k[i]], &rows[k[i] + 1]);
-            let (b0, b1) = (r0.bound, r1.bound);
-            self.imp[i] = (b0 + (b1 - b0) * f) * inv_pdf_n[i];
+            self.imp[i] = super::row_bound(rows, k[i], f) * self.weight[i];
             if CMF {
-                let (a, b) = (r0.rgb, r1.rgb);
-                cmf[i] = [a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f, a[2] + (b[2] - a[2]) * f];
+                // From the row itself: `row_cmf` reads the stored knot back and clamps it
+                // again, which made a loop of draws about a tenth slower.
+                cmf[i] = super::row_cmf_at(rows, k[i], f);
             }
         }
     }

@@ -148,8 +148,7 @@ impl<const L: usize> SampledWavelengths<L> {
         self.weight[i] = inv_pdf_n;
         self.knot[i] = k as u16;
         self.frac[i] = f;
-        let (b0, b1) = (rows[k].bound, rows[k + 1].bound);
-        self.imp[i] = (b0 + (b1 - b0) * f) * inv_pdf_n;
+        self.imp[i] = row_bound(rows, k, f) * inv_pdf_n;
     }
 
     /// Lanes for RGB mode (`L` must be 3).
@@ -236,9 +235,9 @@ impl<const L: usize> SampledWavelengths<L> {
 }
 
 /// What a lane needs of the 1 nm row k (λ = 360 + k nm), in one 32-byte record so that
-/// two rows share a cache line and the packet's draw and the film's projection of the
-/// same lane read the same lines: the colour-matching functions of the linear sRGB
-/// primaries r̄, ḡ, b̄ = M·(x̄, ȳ, z̄) (M the XYZ → sRGB matrix, x̄ȳz̄ the CIE 1931
+/// two rows share a cache line and the packet's draw reads a lane's importance bound and
+/// the film's weights for it from the same lines: the colour-matching functions of the
+/// linear sRGB primaries r̄, ḡ, b̄ = M·(x̄, ȳ, z̄) (M the XYZ → sRGB matrix, x̄ȳz̄ the CIE 1931
 /// functions as `cie::cmf_row`), so that the film weighs a lane straight into linear
 /// sRGB with no matrix a sample, and the importance bound, max_j Σ_c |M_jc|·c̄_c(λ_k):
 /// how much a unit of radiance at that wavelength moves any linear sRGB channel. Each channel's
@@ -273,9 +272,22 @@ pub(crate) fn dense_at(d: &[f64; DENSE_ROWS], knot: u16, frac: f64) -> f64 {
 /// to the table, as every lookup does).
 #[inline(always)]
 pub(crate) fn row_cmf(rows: &[LaneRow; DENSE_ROWS], knot: u16, frac: f64) -> [f64; 3] {
-    let k = (knot as usize).min(DENSE_ROWS - 2);
+    row_cmf_at(rows, (knot as usize).min(DENSE_ROWS - 2), frac)
+}
+
+/// `row_cmf` at a row `k ≤ DENSE_ROWS − 2` already in range.
+#[inline(always)]
+pub(crate) fn row_cmf_at(rows: &[LaneRow; DENSE_ROWS], k: usize, frac: f64) -> [f64; 3] {
     let (a, b) = (rows[k].rgb, rows[k + 1].rgb);
     [a[0] + (b[0] - a[0]) * frac, a[1] + (b[1] - a[1]) * frac, a[2] + (b[2] - a[2]) * frac]
+}
+
+/// The importance bound at row `k ≤ DENSE_ROWS − 2` and fraction `frac` of a lane: rows
+/// `k` and `k + 1` interpolated linearly.
+#[inline(always)]
+pub(crate) fn row_bound(rows: &[LaneRow; DENSE_ROWS], k: usize, frac: f64) -> f64 {
+    let (b0, b1) = (rows[k].bound, rows[k + 1].bound);
+    b0 + (b1 - b0) * frac
 }
 
 /// Per lane of a packet, the sRGB primaries' colour-matching functions r̄, ḡ, b̄ at its
