@@ -148,23 +148,30 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
     };
     let start = Instant::now();
     let (cols, rows) = strata(s.spp.max(1));
-    type TileOut = (Vec<(u32, u32, [f32; 3])>, Stats);
+    // Each tile writes its pixels into a block of its own in a tile-major buffer (so the
+    // jobs hold disjoint slices, and nothing is allocated per tile), copied into the
+    // image's rows after. Per-tile vectors of (x, y, pixel), scattered by one thread at
+    // the end, took 3 ms of a 640×480 render's 90 ms (the peers' primitives scene, two
+    // threads).
+    let tile_px = (TILE * TILE) as usize;
+    let mut blocks = vec![[0.0f32; 3]; (tiles_x * tiles_y) as usize * tile_px];
     // Every tile is a job of its own (`with_max_len(1)`). Left to split the range as it
     // likes, rayon stops splitting a thread's share once the first halves are taken, and a
     // scene whose costly pixels lie in one part of the image leaves a thread idle: the
     // peers' dispersed glass scene on 2 threads had one thread done at 0.53 s and the
     // other at 0.72 s. A tile is 16×16 pixels, microseconds to milliseconds of work, so the
     // cost of a job each is lost in it.
-    let tiles: Vec<TileOut> = (0..tiles_x * tiles_y)
-        .into_par_iter()
+    let tile_stats: Vec<Stats> = blocks
+        .par_chunks_mut(tile_px)
         .with_max_len(1)
-        .map(|ti| {
+        .enumerate()
+        .map(|(ti, block)| {
+            let ti = ti as u32;
             let (tx, ty) = (ti % tiles_x, ti / tiles_x);
             let mut tracer = Whitted::new(scene, NoTree);
             // One packet per tile, redrawn in place for every sample.
             let mut wl = packet::<L>(mode, n, 0.5, s.wavelength_sampling);
             let mut cmf = [[0.0; 3]; L];
-            let mut out = Vec::with_capacity((TILE * TILE) as usize);
             for y in ty * TILE..((ty + 1) * TILE).min(h) {
                 for x in tx * TILE..((tx + 1) * TILE).min(w) {
                     let index = (y as u64) * (w as u64) + x as u64;
@@ -205,25 +212,31 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
                             0.0
                         }
                     });
-                    out.push((x, y, px));
+                    block[((y - ty * TILE) * TILE + (x - tx * TILE)) as usize] = px;
                 }
             }
             if let Some(b) = &bar {
                 b.inc(1);
             }
-            (out, tracer.stats)
+            tracer.stats
         })
         .collect();
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
     let mut image = Image::new(w, h);
-    let mut stats = Stats::default();
-    for (px, st) in tiles {
-        stats.merge(&st);
-        for (x, y, c) in px {
-            image.pixels[(y * w + x) as usize] = c;
+    // Row y of the image is row y mod TILE of the blocks of tile row y / TILE.
+    let blocks = &blocks;
+    image.pixels.par_chunks_mut(w as usize).enumerate().for_each(|(y, row)| {
+        let (ty, ry) = (y / TILE as usize, y % TILE as usize);
+        for (tx, part) in row.chunks_mut(TILE as usize).enumerate() {
+            let first = (ty * tiles_x as usize + tx) * tile_px + ry * TILE as usize;
+            part.copy_from_slice(&blocks[first..first + part.len()]);
         }
+    });
+    let mut stats = Stats::default();
+    for st in &tile_stats {
+        stats.merge(st);
     }
     RenderOutput { image, stats, elapsed: start.elapsed(), mode, lanes: if mode == Mode::Rgb { 3 } else { n } }
 }
