@@ -240,3 +240,38 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
     }
     RenderOutput { image, stats, elapsed: start.elapsed(), mode, lanes: if mode == Mode::Rgb { 3 } else { n } }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every pixel of a one-sample RGB render is the radiance of the camera ray through
+    /// its centre: the tiles' blocks land where they belong, partial tiles at the right
+    /// and bottom edges included (37×23 is no multiple of the 16-pixel tile).
+    #[test]
+    fn each_pixel_is_the_radiance_of_its_own_camera_ray() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/whitted1980.toml");
+        let mut sc = crate::loader::load(&path).unwrap();
+        let (w, h) = (37u32, 23u32);
+        (sc.settings.width, sc.settings.height, sc.settings.spp) = (w, h, 1);
+        sc.settings.mode = RenderMode::Rgb;
+        for threads in [1, 2] {
+            let out = render(&sc, &RenderOptions { threads: Some(threads), progress: false });
+            assert_eq!((out.image.width, out.image.height, out.mode), (w, h, Mode::Rgb));
+            let wl = SampledWavelengths::<3>::rgb();
+            let mut tracer = Whitted::new(&sc, NoTree);
+            let mut distinct = std::collections::HashSet::new();
+            for y in 0..h {
+                for x in 0..w {
+                    let ray = sc.camera.ray(x as f64 + 0.5, y as f64 + 0.5, w, h).unwrap();
+                    let rgb = to_linear_srgb_with(&wl, &tracer.radiance(&ray, &wl), &[[0.0; 3]; 3]);
+                    let want = rgb.map(|v| v as f32);
+                    assert_eq!(out.image.pixels[(y * w + x) as usize], want, "pixel ({x}, {y}), {threads} threads");
+                    distinct.insert(want.map(f32::to_bits));
+                }
+            }
+            // The picture varies, so a misplaced block could not go unseen.
+            assert!(distinct.len() > 100, "{}", distinct.len());
+        }
+    }
+}

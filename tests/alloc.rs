@@ -100,7 +100,7 @@ fn rays_do_not_allocate_and_renders_allocate_per_tile() {
     // The scenes above exercised shadow, reflected and refracted rays.
     assert!(kinds.shadow > 0 && kinds.reflected > 0 && kinds.refracted > 0, "{kinds:?}");
 
-    // Per render: allocations grow with the tiles (a pixel buffer each, rayon's jobs), not
+    // Per render: allocations grow with the tiles (rayon's jobs), not
     // with the rays. 4× the pixels adds 12 tiles of 16×16 and some 20 000 rays here.
     let mut sc = load("dispersion.toml");
     let opts = RenderOptions { threads: Some(1), progress: false };
