@@ -2,7 +2,7 @@
 # prism measured beside its peers in one run (issue 6, "Benchmarks"); writes the markdown
 # tables to benches/results/peers.md (README.md, "Benchmarks", copies them).
 #
-#   bash benches/peers.sh [--install] [--runs N] [--skip povray,mitsuba,embree,cost,scaling]
+#   bash benches/peers.sh [--install] [--pgo] [--runs N] [--skip povray,mitsuba,embree,cost,scaling]
 #
 # Peers (set up in ../shared/peers, PEERS_DIR to override):
 #   POV-Ray 3.7   Debian `povray`             sphereflake, primitives, glass (7-band dispersion)
@@ -17,19 +17,24 @@
 # figures are ratios of runs made minutes apart on the same (shared, noisy) machine. POV-Ray
 # is compared on its own "Trace Time", prism on its `--stats` time (both leave out parsing
 # and building the bounding hierarchy); both use 2 threads, 640x480, 1 sample per pixel.
+# prism is the plain `cargo build --release` binary, or with --pgo the profile-guided one
+# that benches/pgo.sh builds (the renders' rows; the BVH benchmark is always the plain
+# build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
 PEERS_DIR=${PEERS_DIR:-$ROOT/../shared/peers}
 RUNS=3
 INSTALL=0
+PGO=0
 SKIP=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --install) INSTALL=1 ;;
+    --pgo) PGO=1 ;;
     --runs) RUNS=$2; shift ;;
     --skip) SKIP=$2; shift ;;
-    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
     *) echo "peers.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
   esac
   shift
@@ -60,6 +65,11 @@ for m in "${missing[@]}"; do echo "peers.sh: missing $m; its section is skipped 
 cargo build --release -q
 cargo build --release -q --bench bvh_rays
 PRISM=$ROOT/target/release/prism
+BUILD="plain \`cargo build --release\`"
+if [ "$PGO" = 1 ]; then
+  PRISM=$(bash benches/pgo.sh $([ "$INSTALL" = 1 ] && echo --install) | tail -1)
+  BUILD="profile-guided (\`benches/pgo.sh\`)"
+fi
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
 OUT=$ROOT/benches/results/peers.md
@@ -86,7 +96,8 @@ pov_time() {
 {
   echo "<!-- written by benches/peers.sh; rerun it rather than editing -->"
   echo "Measured $(date -u '+%Y-%m-%d %H:%M UTC') on $(nproc) vCPU ($(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -1)),"
-  echo "load average before the run: $(cut -d' ' -f1-3 /proc/loadavg). Command: \`bash benches/peers.sh --runs $RUNS\`."
+  echo "load average before the run: $(cut -d' ' -f1-3 /proc/loadavg). Command: \`bash benches/peers.sh$([ "$PGO" = 1 ] && echo ' --pgo') --runs $RUNS\`."
+  echo "prism: the $BUILD build."
   echo "Medians of $RUNS alternating runs; 2 threads, 640×480, 1 sample per pixel unless a row says otherwise."
   [ ${#missing[@]} -eq 0 ] || printf -- '- not run, missing: %s\n' "${missing[@]}"
   echo
