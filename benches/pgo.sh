@@ -20,7 +20,7 @@ INSTALL=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --install) INSTALL=1 ;;
-    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
     *) echo "pgo.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
   esac
   shift
