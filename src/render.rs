@@ -172,8 +172,10 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
             // One packet per tile, redrawn in place for every sample.
             let mut wl = packet::<L>(mode, n, 0.5, s.wavelength_sampling);
             let mut cmf = [[0.0; 3]; L];
-            for y in ty * TILE..((ty + 1) * TILE).min(h) {
-                for x in tx * TILE..((tx + 1) * TILE).min(w) {
+            // Row y of the tile is row y − ty·TILE of its block, TILE pixels from x = tx·TILE.
+            let (x0, x1) = (tx * TILE, ((tx + 1) * TILE).min(w));
+            for (y, block_row) in (ty * TILE..((ty + 1) * TILE).min(h)).zip(block.chunks_exact_mut(TILE as usize)) {
+                for (x, slot) in (x0..x1).zip(block_row.iter_mut()) {
                     let index = (y as u64) * (w as u64) + x as u64;
                     let mut rng = Rng::for_pixel(s.seed, index);
                     // Hero wavelengths come from a stream of their own, so that pixel
@@ -212,7 +214,7 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
                             0.0
                         }
                     });
-                    block[((y - ty * TILE) * TILE + (x - tx * TILE)) as usize] = px;
+                    *slot = px;
                 }
             }
             if let Some(b) = &bar {
