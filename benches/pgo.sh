@@ -8,7 +8,7 @@
 # calls are hot), and the release build again with that profile, which lets the compiler
 # lay out and inline the hot paths of the walk, the shapes' tests and the shading as the
 # renders take them. The images are the same bytes as a plain `cargo build --release`
-# gives (PGO changes no floating-point operation); the renders are 5-15 % faster (README,
+# gives (PGO changes no floating-point operation); the renders are 2-14 % faster (README,
 # "Benchmarks"). `benches/peers.sh --pgo` measures this binary.
 #
 # It needs llvm-profdata of the LLVM that rustc uses: LLVM_PROFDATA, else the one of
