@@ -11,6 +11,7 @@ use super::{Bvh, Node, LANES, MAX_LEAF_PRIMS, SAH_BINS, STACK_SIZE};
 use crate::accel::Aabb;
 use crate::math::fp::BVH_BOX_PAD_REL;
 use crate::math::Vec3;
+use rayon::prelude::*;
 
 /// Cost of visiting a node, relative to one primitive test (pbrt-v4 uses 1/2 for binary
 /// nodes against triangles costed 1). A wide node costs a whole box test per child and a
@@ -130,7 +131,9 @@ fn build_into(
 /// `traversal_cost` is the cost of a node visit relative to one primitive test.
 pub(super) fn build(bvh: &mut Bvh, items: &mut [Item], traversal_cost: f64) {
     let n = items.len();
-    let mut nodes = vec![BinNode::UNUSED; 2 * n - 1];
+    // Filled on every thread: the 2n − 1 slots are 128 MB for a million triangles.
+    let mut nodes: Vec<BinNode> =
+        (0..2 * n - 1).into_par_iter().with_min_len(1 << 14).map(|_| BinNode::UNUSED).collect();
     let mut prims = vec![0u32; n];
     build_into(items, Extent::of(items), 0, traversal_cost, &mut nodes, 0, &mut prims, 0);
     bvh.bounds = Node::round_out(&nodes[0].bounds);

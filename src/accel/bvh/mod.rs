@@ -365,20 +365,21 @@ impl Bvh {
     /// unless their boxes overlap heavily, each culled by its own box in the eight-wide
     /// node test before its test is paid.
     pub fn build_with_traversal_cost(bounds: &[Aabb], traversal_cost: f64) -> Bvh {
-        let mut unbounded = Vec::new();
-        let mut items = Vec::with_capacity(bounds.len());
-        for (i, b) in bounds.iter().enumerate() {
-            if !b.is_finite() {
-                if !(b.min.cmpgt(b.max).any()) || b.min.is_nan() || b.max.is_nan() {
-                    unbounded.push(i as u32);
-                }
-                continue;
-            }
-            if b.min.cmpgt(b.max).any() {
-                continue;
-            }
-            items.push(build::Item { bounds: *b, index: i as u32, bins: [0; 3] });
-        }
+        use rayon::prelude::*;
+        let unbounded = bounds
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| !b.is_finite() && (!(b.min.cmpgt(b.max).any()) || b.min.is_nan() || b.max.is_nan()))
+            .map(|(i, _)| i as u32)
+            .collect();
+        // Finite, non-empty boxes, in index order (a parallel collect keeps it).
+        let mut items: Vec<build::Item> = bounds
+            .par_iter()
+            .with_min_len(1 << 14)
+            .enumerate()
+            .filter(|(_, b)| b.is_finite() && !b.min.cmpgt(b.max).any())
+            .map(|(i, b)| build::Item { bounds: *b, index: i as u32, bins: [0; 3] })
+            .collect();
         let mut bvh = Bvh { unbounded, ..Bvh::default() };
         if !items.is_empty() {
             build::build(&mut bvh, &mut items, traversal_cost);

@@ -28,7 +28,12 @@
 //! smooth = true              # interpolate the file's vertex normals when it has them
 //! ```
 
+use rayon::prelude::*;
 use std::fmt;
+
+/// Fewest items a parallel pass of the set-up gives one task (below it, a mesh is
+/// set up on one thread: handing out tasks would cost more than they save).
+const PAR_MIN: usize = 1 << 14;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -168,9 +173,10 @@ impl MeshData {
             return Err(format!("mesh triangle {t} has index {tri:?} out of range (vertices: {nv})"));
         }
         let tri = |t: &[u32; 3]| t.map(|i| positions[i as usize]);
-        let degenerate: Vec<bool> = indices.iter().map(|t| is_degenerate(&tri(t))).collect();
+        let degenerate: Vec<bool> = indices.par_iter().with_min_len(PAR_MIN).map(|t| is_degenerate(&tri(t))).collect();
         let boxes: Vec<Aabb> = indices
-            .iter()
+            .par_iter()
+            .with_min_len(PAR_MIN)
             .zip(&degenerate)
             .map(|(t, &d)| {
                 let [a, b, c] = tri(t);
@@ -308,15 +314,18 @@ impl MeshData {
 /// Closedness after welding bit-identical positions: each directed edge once, its reverse
 /// once (an oriented 2-manifold without boundary).
 ///
-/// By sorting, not hashing: the positions sorted by their bits give the weld's labels,
-/// and the directed edges, sorted as `a << 32 | b`, are each there once when no two
-/// neighbours are equal, and have their reverse when a binary search finds it. For a
-/// 1 M-triangle sphere like the Embree benchmark's, the mesh's set-up outside its BVH
-/// build took 2.1 s with two `HashMap`s (SipHash) and takes 0.57 s.
+/// Without hashing: the positions sorted by their bits (in parallel) give the weld's
+/// labels; a counting sort by first point lists each point's successors, and each short
+/// list, sorted, shows a repeated edge as equal neighbours and holds the points whose
+/// lists must hold this one. For a closed 1 M-triangle sphere like the Embree benchmark's
+/// this takes 0.07–0.08 s on 2 threads, against 0.23 s for sorting all 3 M directed edges
+/// as `a << 32 | b` and binary-searching each one's reverse (and 2.1 s for the whole
+/// set-up with the two SipHash `HashMap`s before that).
 fn is_closed(positions: &[Vec3], indices: &[[u32; 3]]) -> bool {
     let key = |i: u32| positions[i as usize].to_array().map(f64::to_bits);
     let mut order: Vec<u32> = (0..positions.len() as u32).collect();
-    order.sort_unstable_by_key(|&i| key(i));
+    // A parallel sort: the labels depend only on which keys are equal.
+    order.par_sort_unstable_by_key(|&i| key(i));
     let mut ids = vec![0u32; positions.len()];
     let mut label = 0u32;
     for (k, &i) in order.iter().enumerate() {
@@ -325,22 +334,46 @@ fn is_closed(positions: &[Vec3], indices: &[[u32; 3]]) -> bool {
         }
         ids[i as usize] = label;
     }
-    let mut edges: Vec<u64> = Vec::with_capacity(3 * indices.len());
+    // The directed edges (a, b), a ≠ b, grouped by a (a counting sort: the list of each
+    // point's successors, then each list sorted; points meet few edges).
+    let points = label as usize + 1;
+    let edge = |t: &[u32; 3], k: usize| (ids[t[k] as usize], ids[t[(k + 1) % 3] as usize]);
+    let mut start = vec![0usize; points + 1];
     for t in indices {
-        let v = t.map(|i| ids[i as usize]);
         for k in 0..3 {
-            let (a, b) = (v[k], v[(k + 1) % 3]);
+            let (a, b) = edge(t, k);
             if a != b {
-                edges.push((a as u64) << 32 | b as u64);
+                start[a as usize + 1] += 1;
             }
         }
     }
-    edges.sort_unstable();
-    // (a, b) → (b, a): the halves swapped.
-    let reverse = |e: u64| e.rotate_right(32);
-    !edges.is_empty()
-        && edges.windows(2).all(|w| w[0] != w[1])
-        && edges.iter().all(|&e| edges.binary_search(&reverse(e)).is_ok())
+    for p in 0..points {
+        start[p + 1] += start[p];
+    }
+    let total = start[points];
+    if total == 0 {
+        return false;
+    }
+    let mut next = start.clone();
+    let mut succ = vec![0u32; total];
+    for t in indices {
+        for k in 0..3 {
+            let (a, b) = edge(t, k);
+            if a != b {
+                succ[next[a as usize]] = b;
+                next[a as usize] += 1;
+            }
+        }
+    }
+    let list = |a: u32| start[a as usize]..start[a as usize + 1];
+    for a in 0..points as u32 {
+        succ[list(a)].sort_unstable();
+    }
+    // Closed: no edge twice, and each one's reverse present.
+    (0..points as u32).into_par_iter().with_min_len(PAR_MIN).all(|a| {
+        let s = &succ[list(a)];
+        s.windows(2).all(|w| w[0] != w[1]) && s.iter().all(|&b| succ[list(b)].binary_search(&a).is_ok())
+    })
 }
 
 /// A triangle mesh shape.
@@ -688,5 +721,63 @@ mod tests {
         assert!(!is_closed(&own, &split));
         // No edges at all (every triangle collapsed onto one position): not closed.
         assert!(!is_closed(&[Vec3::ONE; 3], &[[0, 1, 2]]));
+    }
+
+    /// The definition itself, with a map: the welded directed edges, each counted; closed
+    /// when there are some, each once, and each one's reverse once.
+    fn closed_by_definition(p: &[Vec3], faces: &[[u32; 3]]) -> bool {
+        use std::collections::HashMap;
+        let weld = |i: u32| p[i as usize].to_array().map(f64::to_bits);
+        let mut count: HashMap<_, u32> = HashMap::new();
+        for f in faces {
+            for k in 0..3 {
+                let (a, b) = (weld(f[k]), weld(f[(k + 1) % 3]));
+                if a != b {
+                    *count.entry((a, b)).or_default() += 1;
+                }
+            }
+        }
+        !count.is_empty() && count.iter().all(|(&(a, b), &n)| n == 1 && count.get(&(b, a)) == Some(&1))
+    }
+
+    #[test]
+    fn closedness_agrees_with_its_definition_on_random_meshes() {
+        use crate::sampling::splitmix_f64;
+        let mut s = 11u64;
+        let mut closed = 0;
+        // A tetrahedron, then a ring of triangles around an axis: with faces dropped,
+        // flipped, repeated, and vertices duplicated (welded) at random.
+        for case in 0..400 {
+            let mut p = vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z];
+            let mut faces: Vec<[u32; 3]> = vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+            if case % 2 == 1 {
+                // An octahedron: 6 points, 8 faces.
+                p = vec![Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
+                faces = vec![[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
+            }
+            let mut r = || splitmix_f64(&mut s);
+            for f in faces.iter_mut() {
+                for i in f.iter_mut() {
+                    if r() < 0.2 {
+                        p.push(p[*i as usize]); // a copy of the point: welded
+                        *i = p.len() as u32 - 1;
+                    }
+                }
+                if r() < 0.04 {
+                    f.swap(0, 1);
+                }
+            }
+            if r() < 0.1 {
+                faces.remove((r() * faces.len() as f64) as usize);
+            }
+            if r() < 0.1 {
+                faces.push(faces[0]);
+            }
+            let want = closed_by_definition(&p, &faces);
+            closed += want as u32;
+            assert_eq!(is_closed(&p, &faces), want, "case {case}: {faces:?}");
+        }
+        // Both answers occur often enough to mean something.
+        assert!(closed > 100 && closed < 350, "{closed} of 400 closed");
     }
 }
