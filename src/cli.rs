@@ -181,6 +181,7 @@ impl RenderOverrides {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Render a scene to PNG (8-bit sRGB) or EXR (linear float).
+    #[command(allow_negative_numbers = true)]
     Render {
         /// Scene file (TOML); without it, the built-in showcase.
         scene: Option<PathBuf>,
@@ -206,11 +207,12 @@ pub enum Command {
         quiet: bool,
     },
     /// Record the ray tree of one pixel or one ray as JSON, or draw it as SVG or PNG.
+    #[command(allow_negative_numbers = true)]
     Tree {
         /// Scene file (TOML).
         scene: PathBuf,
         /// Pixel "X,Y" (the ray through its centre).
-        #[arg(long, value_parser = parse_pixel, conflicts_with = "ray", required_unless_present = "ray")]
+        #[arg(long, value_parser = parse_pixel, conflicts_with = "ray", required_unless_present = "ray", allow_hyphen_values = true)]
         pixel: Option<(u32, u32)>,
         /// Ray "OX,OY,OZ,DX,DY,DZ" in world space.
         #[arg(long, value_parser = parse_ray, allow_hyphen_values = true)]
@@ -230,6 +232,7 @@ pub enum Command {
         overrides: RenderOverrides,
     },
     /// Fresnel reflectance of a dielectric interface against incidence angle, as CSV.
+    #[command(allow_negative_numbers = true)]
     Fresnel {
         /// Index on the incident side.
         #[arg(long, value_parser = parse_index)]
@@ -245,6 +248,7 @@ pub enum Command {
         output: Option<PathBuf>,
     },
     /// Refractive index of a catalogue glass (or a number) against wavelength, as CSV.
+    #[command(allow_negative_numbers = true)]
     Ior {
         /// Catalogue name (N-BK7, N-SF11, F2, N-BAF10, fused silica, water, diamond) or a number.
         material: String,
@@ -262,6 +266,7 @@ pub enum Command {
         output: Option<PathBuf>,
     },
     /// Compare two renders (EXR linear, PNG sRGB): ΔE00, RMSE in XYZ, PSNR.
+    #[command(allow_negative_numbers = true)]
     Compare {
         /// Reference image (.exr or .png).
         a: PathBuf,
@@ -275,6 +280,7 @@ pub enum Command {
         json: bool,
     },
     /// Measure error against time over a ladder of settings, against a spectral reference.
+    #[command(allow_negative_numbers = true)]
     Converge {
         /// Scene file (TOML).
         scene: PathBuf,
@@ -301,6 +307,7 @@ pub enum Command {
         quiet: bool,
     },
     /// Print what a scene uses and what the renderer will do for it.
+    #[command(allow_negative_numbers = true)]
     Check {
         /// Scene file (TOML).
         scene: PathBuf,
@@ -309,6 +316,7 @@ pub enum Command {
         overrides: RenderOverrides,
     },
     /// CIE XYZ, sRGB and CIELAB of a spectrum, as CSV.
+    #[command(allow_negative_numbers = true)]
     Color {
         /// d65, a, e, blackbody:K, line:NM, or a CSV file lambda_nm,value.
         spectrum: String,

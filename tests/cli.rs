@@ -152,6 +152,11 @@ fn bad_input_gives_one_line_and_no_output_file() {
     fails_with(&["render", "-o", o, "--spp", "0"], "--spp");
     fails_with(&["render", "-o", o, "--mode", "grey"], "--mode");
     fails_with(&["render", "-o", o, "--bogus"], "--bogus");
+    // A negative number is a bad value of its flag, not an unknown argument.
+    fails_with(&["render", "-o", o, "--depth", "-1"], "invalid value '-1' for '--depth");
+    fails_with(&["render", "-o", o, "--split-tolerance", "-0.1"], "invalid value '-0.1' for '--split-tolerance");
+    fails_with(&["fresnel", "--n1", "-1", "--n2", "1.5"], "invalid value '-1' for '--n1");
+    fails_with(&["tree", "scenes/whitted1980.toml", "-o", o, "--pixel", "-1,5"], "--pixel");
     let bad = dir.path().join("bad.toml");
     std::fs::write(
         &bad,
