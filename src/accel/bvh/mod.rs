@@ -121,6 +121,19 @@ impl Node {
         self.count[l] = count;
     }
 
+    /// The node with its interior children's indices moved up by `base` (a node of a
+    /// subtree collapsed on its own, numbered from its root at 0, so that an interior
+    /// child is never 0; unused lanes, child 0, and leaves keep theirs).
+    fn renumbered(&self, base: u32) -> Node {
+        let mut n = *self;
+        for l in 0..LANES {
+            if n.count[l] == 0 && n.child[l] != 0 {
+                n.child[l] += base;
+            }
+        }
+        n
+    }
+
     /// `b` rounded outwards to f32 coordinates (and back to f64).
     fn round_out(b: &Aabb) -> Aabb {
         let r = |v: Vec3, f: fn(f64) -> f32| Vec3::new(f(v.x) as f64, f(v.y) as f64, f(v.z) as f64);
@@ -365,21 +378,21 @@ impl Bvh {
     /// unless their boxes overlap heavily, each culled by its own box in the eight-wide
     /// node test before its test is paid.
     pub fn build_with_traversal_cost(bounds: &[Aabb], traversal_cost: f64) -> Bvh {
-        use rayon::prelude::*;
         let unbounded = bounds
             .iter()
             .enumerate()
             .filter(|(_, b)| !b.is_finite() && (!(b.min.cmpgt(b.max).any()) || b.min.is_nan() || b.max.is_nan()))
             .map(|(i, _)| i as u32)
             .collect();
-        // Finite, non-empty boxes, in index order (a parallel collect keeps it).
-        let mut items: Vec<build::Item> = bounds
-            .par_iter()
-            .with_min_len(1 << 14)
-            .enumerate()
-            .filter(|(_, b)| b.is_finite() && !b.min.cmpgt(b.max).any())
-            .map(|(i, b)| build::Item { bounds: *b, index: i as u32, bins: [0; 3] })
-            .collect();
+        // Finite, non-empty boxes, in index order.
+        let mut items = super::filter_map_indices(bounds.len(), |i| {
+            let b = &bounds[i];
+            (b.is_finite() && !b.min.cmpgt(b.max).any()).then_some(build::Item {
+                bounds: *b,
+                index: i as u32,
+                bins: [0; 3],
+            })
+        });
         let mut bvh = Bvh { unbounded, ..Bvh::default() };
         if !items.is_empty() {
             build::build(&mut bvh, &mut items, traversal_cost);

@@ -30,17 +30,13 @@
 
 use rayon::prelude::*;
 use std::fmt;
-
-/// Fewest items a parallel pass of the set-up gives one task (below it, a mesh is
-/// set up on one thread: handing out tasks would cost more than they save).
-const PAR_MIN: usize = 1 << 14;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use super::triangle::{intersect_with, is_degenerate, occluded_with, watertight, ShearedRay};
 use super::{Hit, LocalSurface, TriangleAlgorithm};
 use crate::accel::bvh::prefetch;
-use crate::accel::{Aabb, Bvh};
+use crate::accel::{map_indices, Aabb, Bvh, PARALLEL_SETUP_MIN};
 use crate::math::fp::MIN_VECTOR_LENGTH;
 use crate::math::{Ray, Vec3};
 
@@ -173,20 +169,15 @@ impl MeshData {
             return Err(format!("mesh triangle {t} has index {tri:?} out of range (vertices: {nv})"));
         }
         let tri = |t: &[u32; 3]| t.map(|i| positions[i as usize]);
-        let degenerate: Vec<bool> = indices.par_iter().with_min_len(PAR_MIN).map(|t| is_degenerate(&tri(t))).collect();
-        let boxes: Vec<Aabb> = indices
-            .par_iter()
-            .with_min_len(PAR_MIN)
-            .zip(&degenerate)
-            .map(|(t, &d)| {
-                let [a, b, c] = tri(t);
-                if d {
-                    Aabb::EMPTY // left out of the BVH
-                } else {
-                    Aabb::new(a, b).grow(c)
-                }
-            })
-            .collect();
+        let degenerate: Vec<bool> = map_indices(indices.len(), |i| is_degenerate(&tri(&indices[i])));
+        let boxes: Vec<Aabb> = map_indices(indices.len(), |i| {
+            let [a, b, c] = tri(&indices[i]);
+            if degenerate[i] {
+                Aabb::EMPTY // left out of the BVH
+            } else {
+                Aabb::new(a, b).grow(c)
+            }
+        });
         let bounds = boxes.iter().fold(Aabb::EMPTY, |acc, b| acc.union(b));
         let closed = closed.unwrap_or_else(|| is_closed(&positions, &indices));
         let start = Instant::now();
@@ -324,8 +315,12 @@ impl MeshData {
 fn is_closed(positions: &[Vec3], indices: &[[u32; 3]]) -> bool {
     let key = |i: u32| positions[i as usize].to_array().map(f64::to_bits);
     let mut order: Vec<u32> = (0..positions.len() as u32).collect();
-    // A parallel sort: the labels depend only on which keys are equal.
-    order.par_sort_unstable_by_key(|&i| key(i));
+    // A parallel sort when large: the labels depend only on which keys are equal.
+    if order.len() >= PARALLEL_SETUP_MIN {
+        order.par_sort_unstable_by_key(|&i| key(i));
+    } else {
+        order.sort_unstable_by_key(|&i| key(i));
+    }
     let mut ids = vec![0u32; positions.len()];
     let mut label = 0u32;
     for (k, &i) in order.iter().enumerate() {
@@ -370,10 +365,15 @@ fn is_closed(positions: &[Vec3], indices: &[[u32; 3]]) -> bool {
         succ[list(a)].sort_unstable();
     }
     // Closed: no edge twice, and each one's reverse present.
-    (0..points as u32).into_par_iter().with_min_len(PAR_MIN).all(|a| {
+    let sound = |a: u32| {
         let s = &succ[list(a)];
         s.windows(2).all(|w| w[0] != w[1]) && s.iter().all(|&b| succ[list(b)].binary_search(&a).is_ok())
-    })
+    };
+    if points >= PARALLEL_SETUP_MIN {
+        (0..points as u32).into_par_iter().all(sound)
+    } else {
+        (0..points as u32).all(sound)
+    }
 }
 
 /// A triangle mesh shape.
