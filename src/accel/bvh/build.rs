@@ -196,7 +196,7 @@ fn collapse(bin: &[BinNode], kids: &[u32], out: &mut Vec<Node>) -> u32 {
 /// waits on memory (a node's right child lies far from it), so two threads halve it, and
 /// the nodes are written once into a vector of their exact number: one sequential
 /// collapse into a guessed capacity, shrunk after, took 0.095 s for a million triangles,
-/// and this takes 0.05–0.06 s on two threads.
+/// and this takes 0.055–0.063 s on two threads.
 fn collapse_root(bin: &[BinNode], kids: &[u32]) -> Vec<Node> {
     let (lanes, n) = open_lanes(bin, kids);
     let blocks: Vec<Vec<Node>> = lanes[..n]
