@@ -275,6 +275,40 @@ impl SlabRay {
         }
     }
 
+    /// `enter` with AVX: each row's eight lanes in one 256-bit register. The same
+    /// operations on each lane as `enter` (`vmaxps`/`vminps` keep the second operand for
+    /// NaN as `maxps`/`minps` do, and `_CMP_LE_OS` is `cmpleps`), so the same mask and
+    /// distances, bit for bit (a test compares them).
+    ///
+    /// # Safety
+    /// The CPU must have AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    #[inline]
+    unsafe fn enter8(&self, n: &Node, t_max: f32) -> (u32, [f32; LANES]) {
+        use std::arch::x86_64::*;
+        const _: () = assert!(LANES == 8);
+        let mut t = [0.0f32; LANES];
+        let mut t0 = _mm256_setzero_ps();
+        let mut t1 = _mm256_set1_ps(t_max);
+        for a in 0..3 {
+            // SAFETY: each row holds LANES = 8 f32s.
+            let (bn, bf) = unsafe {
+                (_mm256_loadu_ps(n.bounds[self.near[a]].as_ptr()), _mm256_loadu_ps(n.bounds[self.near[a] ^ 1].as_ptr()))
+            };
+            let inv = _mm256_set1_ps(self.inv_dir[a]);
+            let near = _mm256_mul_ps(_mm256_sub_ps(bn, _mm256_set1_ps(self.o_near[a])), inv);
+            let far = _mm256_mul_ps(_mm256_sub_ps(bf, _mm256_set1_ps(self.o_far[a])), inv);
+            t0 = _mm256_max_ps(near, t0);
+            t1 = _mm256_min_ps(far, t1);
+        }
+        t0 = _mm256_mul_ps(t0, _mm256_set1_ps(SLAB_F32_ENTRY_SCALE));
+        let hit = _mm256_cmp_ps::<_CMP_LE_OS>(t0, _mm256_mul_ps(t1, _mm256_set1_ps(SLAB_F32_EXIT_SCALE)));
+        // SAFETY: `t` holds 8 f32s.
+        unsafe { _mm256_storeu_ps(t.as_mut_ptr(), t0) };
+        (_mm256_movemask_ps(hit) as u32, t)
+    }
+
     /// `enter` where SSE is not the baseline: lane by lane.
     #[cfg(not(target_arch = "x86_64"))]
     #[inline(always)]
@@ -516,7 +550,7 @@ impl Bvh {
         debug_assert!(self.unbounded.is_empty());
         let mut best: Option<(usize, Hit)> = None;
         let mut t_max = t_max;
-        self.walk(ray, &mut t_max, fetch, |start, prims, t_max| {
+        self.walk_with::<false>(ray, &mut t_max, fetch, |start, prims, t_max| {
             for s in start..start + prims.len() {
                 if let Some(h) = test(s, *t_max) {
                     debug_assert!(h.t < *t_max);
@@ -553,7 +587,9 @@ impl Bvh {
     {
         debug_assert!(self.unbounded.is_empty());
         let mut t_max = t_max;
-        self.walk(ray, &mut t_max, fetch, |start, prims, t| (start..start + prims.len()).any(|s| test(s, *t)))
+        self.walk_with::<false>(ray, &mut t_max, fetch, |start, prims, t| {
+            (start..start + prims.len()).any(|s| test(s, *t))
+        })
     }
 
     /// Stack the pending child `p` of a walk, and ask the cache for what visiting it will
@@ -577,8 +613,50 @@ impl Bvh {
     /// `leaf(slot, prims, t_max)` tests a leaf's primitives
     /// (`prims = prim_order()[slot..slot + prims.len()]`), may lower `t_max`, and returns
     /// `true` to stop the walk (which then returns `true`).
+    ///
+    /// On a CPU with AVX the walk is a copy compiled for it, whose node test takes the
+    /// eight lanes in one 256-bit register per row (`SlabRay::enter8`) instead of two
+    /// 128-bit halves: the same operations on each lane, so the same answers. Only the
+    /// scenes' walks (`traverse_nearest`, `traverse_any`) take it: on the Embree
+    /// benchmark's mesh the AVX copy ran primary rays 7–9 % faster but incoherent ones
+    /// 8–13 % slower (with 11 % fewer instructions), so the meshes' walks
+    /// (`*_slots_fetching`) keep the 128-bit test.
     #[inline(always)]
     fn walk(
+        &self,
+        ray: &Ray,
+        t_max: &mut f64,
+        fetch: impl Fn(usize, usize),
+        leaf: impl FnMut(usize, &[u32], &mut f64) -> bool,
+    ) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX, just checked.
+            return unsafe { self.walk_avx(ray, t_max, fetch, leaf) };
+        }
+        self.walk_with::<false>(ray, t_max, fetch, leaf)
+    }
+
+    /// `walk_with::<true>` compiled for AVX (the leaf tests the walk inlines too).
+    ///
+    /// # Safety
+    /// The CPU must have AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn walk_avx(
+        &self,
+        ray: &Ray,
+        t_max: &mut f64,
+        fetch: impl Fn(usize, usize),
+        leaf: impl FnMut(usize, &[u32], &mut f64) -> bool,
+    ) -> bool {
+        self.walk_with::<true>(ray, t_max, fetch, leaf)
+    }
+
+    /// The walk, testing nodes with `SlabRay::enter8` when `WIDE` (only inside `walk_avx`)
+    /// and `SlabRay::enter` otherwise.
+    #[inline(always)]
+    fn walk_with<const WIDE: bool>(
         &self,
         ray: &Ray,
         t_max: &mut f64,
@@ -601,6 +679,11 @@ impl Bvh {
                 }
             } else {
                 let node = &self.nodes[current.child as usize];
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: `WIDE` is true only in `walk_avx`, which runs on CPUs with AVX.
+                let (mask, t) =
+                    if WIDE { unsafe { r.enter8(node, f32_up(*t_max)) } } else { r.enter(node, f32_up(*t_max)) };
+                #[cfg(not(target_arch = "x86_64"))]
                 let (mask, t) = r.enter(node, f32_up(*t_max));
                 let lane = |l: usize| Pending { child: node.child[l], count: node.count[l], t: t[l] };
                 if mask != 0 {

@@ -362,6 +362,7 @@ fn simd_slab_test_equals_the_lane_by_lane_one_bit_for_bit() {
     // face planes and every t_max from 0 to ∞: the same mask and entry distances.
     let mut rng = Rng(31);
     let mut checked = 0;
+    let mut avx = 0;
     for k in 0..20_000 {
         let mut n = Node::EMPTY;
         for l in 0..LANES {
@@ -402,9 +403,19 @@ fn simd_slab_test_equals_the_lane_by_lane_one_bit_for_bit() {
         let (ms, ts) = r.enter_scalar(&n, t_max);
         assert_eq!(m, ms, "ray {k}");
         assert_eq!(t.map(f32::to_bits), ts.map(f32::to_bits), "ray {k}");
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX, just checked.
+            let (m8, t8) = unsafe { r.enter8(&n, t_max) };
+            assert_eq!(m8, ms, "ray {k}, AVX");
+            assert_eq!(t8.map(f32::to_bits), ts.map(f32::to_bits), "ray {k}, AVX");
+            avx += 1;
+        }
         checked += m.count_ones();
     }
     assert!(checked > 2_000, "{checked}");
+    // Said, so that a CI machine without AVX shows that the AVX test was not compared.
+    eprintln!("the AVX node test compared on {avx} rays");
 }
 
 #[test]
