@@ -629,6 +629,11 @@ impl Bvh {
         fetch: impl Fn(usize, usize),
         leaf: impl FnMut(usize, &[u32], &mut f64) -> bool,
     ) -> bool {
+        // A tree without nodes (a flat scene's) is answered here, before the dispatch and
+        // its call: feelers in such scenes come this way.
+        if self.nodes.is_empty() {
+            return false;
+        }
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx") {
             // SAFETY: the CPU has AVX, just checked.
