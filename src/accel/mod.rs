@@ -32,3 +32,13 @@ pub(crate) fn filter_map_indices<U: Send>(n: usize, f: impl Fn(usize) -> Option<
         (0..n).filter_map(f).collect()
     }
 }
+
+/// `(0..n).all(f)`, on rayon's threads from `PARALLEL_SETUP_MIN` items: the same answer
+/// either way (which items the parallel search looks at before a `false` may differ).
+pub(crate) fn all_indices(n: usize, f: impl Fn(usize) -> bool + Sync + Send) -> bool {
+    if n >= PARALLEL_SETUP_MIN {
+        (0..n).into_par_iter().all(f)
+    } else {
+        (0..n).all(f)
+    }
+}

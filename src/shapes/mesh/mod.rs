@@ -36,7 +36,7 @@ use std::time::{Duration, Instant};
 use super::triangle::{intersect_with, is_degenerate, occluded_with, watertight, ShearedRay};
 use super::{Hit, LocalSurface, TriangleAlgorithm};
 use crate::accel::bvh::prefetch;
-use crate::accel::{map_indices, Aabb, Bvh, PARALLEL_SETUP_MIN};
+use crate::accel::{all_indices, map_indices, Aabb, Bvh, PARALLEL_SETUP_MIN};
 use crate::math::fp::MIN_VECTOR_LENGTH;
 use crate::math::{Ray, Vec3};
 
@@ -365,15 +365,10 @@ fn is_closed(positions: &[Vec3], indices: &[[u32; 3]]) -> bool {
         succ[list(a)].sort_unstable();
     }
     // Closed: no edge twice, and each one's reverse present.
-    let sound = |a: u32| {
-        let s = &succ[list(a)];
-        s.windows(2).all(|w| w[0] != w[1]) && s.iter().all(|&b| succ[list(b)].binary_search(&a).is_ok())
-    };
-    if points >= PARALLEL_SETUP_MIN {
-        (0..points as u32).into_par_iter().all(sound)
-    } else {
-        (0..points as u32).all(sound)
-    }
+    all_indices(points, |a| {
+        let s = &succ[list(a as u32)];
+        s.windows(2).all(|w| w[0] != w[1]) && s.iter().all(|&b| succ[list(b)].binary_search(&(a as u32)).is_ok())
+    })
 }
 
 /// A triangle mesh shape.
@@ -745,8 +740,8 @@ mod tests {
         use crate::sampling::splitmix_f64;
         let mut s = 11u64;
         let mut closed = 0;
-        // A tetrahedron, then a ring of triangles around an axis: with faces dropped,
-        // flipped, repeated, and vertices duplicated (welded) at random.
+        // A tetrahedron or an octahedron, with faces dropped, flipped or repeated and
+        // points duplicated (welded) at random.
         for case in 0..400 {
             let mut p = vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z];
             let mut faces: Vec<[u32; 3]> = vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
