@@ -216,18 +216,27 @@ fi
 
 # ---------------------------------------------------------------- what a scene does not need
 if ! skip cost; then
+  # Both ratios are of two prism renders of a fraction of a second: three times the runs,
+  # each a pair rendered back to back, and the ratio the median of the pairs' own ratios
+  # (a slow spell of the machine then falls on both renders of a pair).
+  COST_RUNS=$((3 * RUNS))
   declare -A C
-  for r in $(seq "$RUNS"); do
-    C[w_rgb]+="$(prism_time scenes/whitted1980.toml --threads 2 --mode rgb) "
-    C[w_spe]+="$(prism_time scenes/whitted1980.toml --threads 2 --mode spectral) "
-    C[g_nod]+="$(prism_time scenes/peers/glass_nodisp.toml --threads 2 --mode spectral --wavelengths 8) "
-    C[g_dis]+="$(prism_time scenes/peers/glass.toml --threads 2 --mode spectral --wavelengths 8) "
+  for r in $(seq "$COST_RUNS"); do
+    w_rgb=$(prism_time scenes/whitted1980.toml --threads 2 --mode rgb)
+    w_spe=$(prism_time scenes/whitted1980.toml --threads 2 --mode spectral)
+    g_nod=$(prism_time scenes/peers/glass_nodisp.toml --threads 2 --mode spectral --wavelengths 8)
+    g_dis=$(prism_time scenes/peers/glass.toml --threads 2 --mode spectral --wavelengths 8)
+    C[w_rgb]+="$w_rgb "; C[w_spe]+="$w_spe "; C[g_nod]+="$g_nod "; C[g_dis]+="$g_dis "
+    C[x1]+="$(ratio "$w_spe" "$w_rgb") "; C[x2]+="$(ratio "$g_dis" "$g_nod") "
   done
   wr=$(echo "${C[w_rgb]}" | median); ws=$(echo "${C[w_spe]}" | median)
   gn=$(echo "${C[g_nod]}" | median); gd=$(echo "${C[g_dis]}" | median)
-  x1=$(ratio "$ws" "$wr"); x2=$(ratio "$gd" "$gn")
+  x1=$(echo "${C[x1]}" | median); x2=$(echo "${C[x2]}" | median)
+  span() { echo "$1" | tr ' ' '\n' | grep -v '^$' | sort -g | awk 'NR == 1 {a = $1} {b = $1} END {print a "–" b}'; }
   {
     echo "### The cost of what a scene does not need (prism)"
+    echo
+    echo "Medians of $COST_RUNS alternated pairs; the ratio is the median of the pairs' own ratios (ranges $(span "${C[x1]}") and $(span "${C[x2]}"))."
     echo
     echo "| comparison | s | s | ratio | goal | |"
     echo "|---|---|---|---|---|---|"
