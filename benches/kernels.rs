@@ -6,7 +6,8 @@
 //! (the shape test rays of `shapes::testing`). All algorithms of one shape see the same
 //! rays; throughput is rays, so criterion's time per element is the time per ray.
 //! Benchmark ids are `shape/algorithm` (`sphere/geometric`, `triangle/watertight`,
-//! `torus/sturm`, `mesh_any_hit/watertight`, `prism/polyhedron`, `render/rgb`, ...).
+//! `torus/sturm`, `mesh_any_hit/watertight`, `prism/polyhedron`, `spectrum/draw8_visible`,
+//! `render/rgb`, ...).
 //!
 //! ```text
 //! cargo bench --bench kernels                                   # everything
@@ -361,11 +362,38 @@ fn whole_render(c: &mut Criterion) {
     g.finish();
 }
 
+/// A sample's wavelength packet: eight lanes drawn in place, stratified by the visible
+/// density (the default) with their colour-matching functions, as the render loop draws
+/// one per sample; one element is one draw. By `perf`, the draw is a tenth of a spectral
+/// render of whitted1980.
+fn wavelength_draw(c: &mut Criterion) {
+    use prism::spectrum::{LambdaPdf, Placement, SampledWavelengths, WavelengthSampling};
+    const DRAWS: usize = 4096;
+    let s = WavelengthSampling { placement: Placement::Stratified, pdf: LambdaPdf::Visible };
+    let mut rng = Rng(SEED);
+    let us: Vec<f64> = (0..DRAWS).map(|_| rng.next()).collect();
+    let mut g = c.benchmark_group("spectrum");
+    g.throughput(Throughput::Elements(DRAWS as u64));
+    let mut wl = SampledWavelengths::<8>::sample(8, 0.5, s);
+    let mut cmf = [[0.0; 3]; 8];
+    g.bench_function("draw8_visible", |b| {
+        b.iter(|| {
+            let mut sum = 0.0;
+            for &u in &us {
+                wl.resample_with_cmf(8, black_box(u), s, &mut cmf);
+                sum += wl.imp[3] + cmf[5][1];
+            }
+            sum
+        })
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = kernels;
     // No plots: criterion's plotters backend panics on machines without fonts
     // (`FontUnavailable`), and the numbers are what a table needs.
     config = Criterion::default().sample_size(20).without_plots();
-    targets = sphere, triangle, aabox, plane, polyhedron, polygon, torus, implicit, quadrics, superquadrics, mesh, whole_render
+    targets = sphere, triangle, aabox, plane, polyhedron, polygon, torus, implicit, quadrics, superquadrics, mesh, wavelength_draw, whole_render
 }
 criterion_main!(kernels);

@@ -319,9 +319,9 @@ impl<const L: usize> SampledWavelengths<L> {
     /// bits (`_mm256_min_pd` keeps its second operand for NaN as `f64::min` keeps the
     /// number; no NaN arises). The lane-by-lane loops compiled for AVX2, which this
     /// replaces, left the compiler moving every index between vector and scalar registers:
-    /// 38 ns a draw of eight lanes in a loop of draws against 27 ns, and the spectral
-    /// render of whitted1980 0.97 of its time (one thread, three sets of 11 alternated
-    /// runs).
+    /// 32 ns a draw of eight lanes against 24 ns (criterion `spectrum/draw8_visible`), and
+    /// the spectral render of whitted1980 took 0.97 of its time (one thread, three sets of
+    /// 11 alternated runs).
     ///
     /// # Safety
     /// The CPU must have AVX2, and L must be a multiple of four.
