@@ -131,6 +131,34 @@ fn dispersive_glass_splits_a_packet_and_constant_glass_does_not() {
 }
 
 #[test]
+fn rgb_lanes_split_by_a_prism_see_their_own_channel() {
+    // In RGB mode the prism splits the packet into its three channels; each leaves the
+    // prism and sees the background, which must give it its own channel. Before the
+    // packets carried their channel, every split lane read the red one, so the green and
+    // blue lanes of a blue background came back as its red.
+    let mut sc = prism_scene();
+    sc.settings.mode = prism::scene::RenderMode::Rgb;
+    sc.settings.background =
+        prism::spectrum::Spectrum::from_rgb([0.1, 0.5, 0.9], prism::spectrum::SpectrumKind::Illuminant);
+    let bg = sc.settings.background.rgb();
+    let (rec, _) = record_tree(&sc, &ray_at_incidence(45.0), None);
+    let refr = child(&rec, &rec.nodes[0], RayKind::Refracted);
+    assert_eq!(refr.len(), 3);
+    let mut seen = [false; 3];
+    for &r in &refr {
+        let lambda = rec.nodes[r].wavelengths_nm[..].to_vec();
+        let c = prism::spectrum::RGB_LANE_LAMBDA_NM.iter().position(|&l| lambda == [l]).expect("one channel a lane");
+        seen[c] = true;
+        let out = child(&rec, &rec.nodes[r], RayKind::Refracted);
+        assert_eq!(out.len(), 1, "channel {c} leaves through the right face");
+        let exit = &rec.nodes[out[0]];
+        assert!(exit.hit.is_none());
+        assert_eq!(exit.radiance, vec![bg[c]], "channel {c}");
+    }
+    assert_eq!(seen, [true; 3]);
+}
+
+#[test]
 fn split_tolerance_keeps_close_wavelengths_together() {
     let mut sc = prism_scene();
     sc.settings.wavelengths = 8;

@@ -258,6 +258,7 @@ impl<const L: usize> SampledWavelengths<L> {
         self.mask = lane_mask(n);
         self.mode = super::Mode::Spectral;
         self.lanes = n as u16;
+        self.channel = 0;
         let rows = super::lane_rows();
         match p {
             LambdaPdf::Uniform => {

@@ -65,6 +65,11 @@ pub struct SampledWavelengths<const L: usize> {
     pub lanes: u16,
     /// Per lane, [`SampledWavelengths::importance`], computed when the packet is made.
     pub imp: [f64; L],
+    /// In RGB mode, the colour channel of lane 0 (lane i is channel `channel + i`): 0 for
+    /// a packet of the three channels, the lane's own channel for the one-lane packet
+    /// split off such a packet at a dispersive interface (only one-lane packets have
+    /// another). 0 in spectral mode.
+    pub channel: u8,
 }
 
 impl<const L: usize> SampledWavelengths<L> {
@@ -103,6 +108,7 @@ impl<const L: usize> SampledWavelengths<L> {
             frac: [0.0; L],
             lanes,
             imp: [0.0; L],
+            channel: 0,
         }
     }
 
@@ -197,6 +203,7 @@ impl<const L: usize> SampledWavelengths<L> {
             frac: [self.frac[i]],
             lanes: self.lanes,
             imp: [self.imp[i]],
+            channel: self.channel + i as u8,
         }
     }
 

@@ -201,9 +201,15 @@ impl Spectrum {
         }
         match wl.mode {
             Mode::Rgb => {
+                // A lane split off at a dispersive interface, the only packet whose
+                // `channel` is not 0, reads its own channel, not the first.
                 let mut out = [0.0; L];
-                for (i, o) in out.iter_mut().enumerate().take(3) {
-                    *o = self.rgb[i];
+                if L == 1 {
+                    out[0] = self.rgb[(wl.channel as usize).min(2)];
+                } else {
+                    for (i, o) in out.iter_mut().enumerate().take(3) {
+                        *o = self.rgb[i];
+                    }
                 }
                 SampledSpectrum(out)
             }
@@ -309,6 +315,39 @@ mod tests {
         for k in 0..3 {
             assert!((back[k] - s.rgb()[k]).abs() < 1e-3, "{back:?}");
         }
+    }
+
+    #[test]
+    fn a_lane_split_off_a_packet_reads_every_spectrum_as_the_packet_does() {
+        // After a dispersive interface each lane travels as a one-lane packet: whatever it
+        // meets must give it its own lane's value. In RGB mode that is its own channel:
+        // before `channel`, a lane split off an RGB packet read channel 0 (red) of every
+        // colour, so the green and blue lanes through a prism saw a blue wall as black.
+        let spectra = [
+            Spectrum::from_rgb([0.1, 0.5, 0.9], SpectrumKind::Reflectance),
+            Spectrum::from_rgb([2.0, 1.0, 0.5], SpectrumKind::Illuminant),
+            Spectrum::named("d65", SpectrumKind::Illuminant).unwrap(),
+            Spectrum::table(vec![(400.0, 1.0), (500.0, 3.0), (700.0, 0.5)], SpectrumKind::Unbounded),
+            Spectrum::constant(0.25),
+        ];
+        let rgb = SampledWavelengths::<3>::rgb();
+        let spectral = SampledWavelengths::<8>::stratified(8, 0.37);
+        for s in &spectra {
+            let whole = s.sample(&rgb);
+            for i in 0..3 {
+                let lane = rgb.lane(i);
+                assert_eq!(lane.channel as usize, i);
+                assert_eq!(s.sample(&lane)[0], whole[i], "RGB lane {i} of {:?}", s.rgb());
+                // A lane split off a masked packet (a group that split first) too.
+                assert_eq!(s.sample(&rgb.with_mask(0b110).lane(i))[0], whole[i]);
+            }
+            let whole = s.sample(&spectral);
+            for i in 0..8 {
+                assert_eq!(s.sample(&spectral.lane(i))[0], whole[i], "spectral lane {i}");
+            }
+        }
+        // The blue lane of an RGB colour is its blue value.
+        assert_eq!(spectra[0].sample(&rgb.lane(2))[0], spectra[0].rgb()[2]);
     }
 
     #[test]
