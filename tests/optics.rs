@@ -146,8 +146,8 @@ fn rgb_lanes_split_by_a_prism_see_their_own_channel() {
     assert_eq!(refr.len(), 3);
     let mut seen = [false; 3];
     for &r in &refr {
-        let lambda = rec.nodes[r].wavelengths_nm[..].to_vec();
-        let c = prism::spectrum::RGB_LANE_LAMBDA_NM.iter().position(|&l| lambda == [l]).expect("one channel a lane");
+        let lambda = &rec.nodes[r].wavelengths_nm;
+        let c = prism::spectrum::RGB_LANE_LAMBDA_NM.iter().position(|&l| *lambda == [l]).expect("one channel a lane");
         seen[c] = true;
         let out = child(&rec, &rec.nodes[r], RayKind::Refracted);
         assert_eq!(out.len(), 1, "channel {c} leaves through the right face");

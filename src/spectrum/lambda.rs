@@ -375,23 +375,26 @@ impl<const L: usize> SampledWavelengths<L> {
                 _mm_storeu_si128(kk.as_mut_ptr() as *mut __m128i, k);
             }
             for t in 0..4 {
+                let f = _mm256_broadcast_sd(&self.frac[i + t]);
                 // SAFETY: row k ≤ DENSE_ROWS − 2, so rows k and k + 1 lie in the table;
-                // rows are 32 bytes, aligned to 32 (`LaneRow`). The lane's fraction and
-                // weight were just stored at i + t < L, and cmf[i + t] holds three values.
-                unsafe {
+                // rows are 32 bytes, aligned to 32 (`LaneRow`).
+                let (r0, r1) = unsafe {
                     let r = row0.add(4 * kk[t] as usize);
-                    let (r0, r1) = (_mm256_load_pd(r), _mm256_load_pd(r.add(4)));
-                    let f = _mm256_broadcast_sd(&*self.frac.as_ptr().add(i + t));
-                    // (r̄, ḡ, b̄, bound) at the lane: one interpolation for all four.
-                    let v = _mm256_add_pd(r0, _mm256_mul_pd(_mm256_sub_pd(r1, r0), f));
-                    let hi = _mm256_extractf128_pd::<1>(v);
-                    let mut bound = 0.0;
-                    _mm_storeh_pd(&mut bound, hi);
-                    *self.imp.get_unchecked_mut(i + t) = bound * *self.weight.get_unchecked(i + t);
-                    if CMF {
-                        let c = cmf.get_unchecked_mut(i + t).as_mut_ptr();
-                        _mm_storeu_pd(c, _mm256_castpd256_pd128(v));
-                        _mm_store_sd(c.add(2), hi);
+                    (_mm256_load_pd(r), _mm256_load_pd(r.add(4)))
+                };
+                // (r̄, ḡ, b̄, bound) at the lane: one interpolation for all four.
+                let v = _mm256_add_pd(r0, _mm256_mul_pd(_mm256_sub_pd(r1, r0), f));
+                let hi = _mm256_extractf128_pd::<1>(v);
+                let mut bound = 0.0;
+                // SAFETY: `bound` is one f64, the high half's one value.
+                unsafe { _mm_storeh_pd(&mut bound, hi) };
+                self.imp[i + t] = bound * self.weight[i + t];
+                if CMF {
+                    let c = &mut cmf[i + t];
+                    // SAFETY: c holds three f64: two from the low half, one from the high.
+                    unsafe {
+                        _mm_storeu_pd(c.as_mut_ptr(), _mm256_castpd256_pd128(v));
+                        _mm_store_sd(c.as_mut_ptr().add(2), hi);
                     }
                 }
             }
@@ -725,11 +728,12 @@ mod tests {
     #[test]
     fn the_full_packet_draw_is_the_lane_by_lane_draw_in_both_compilations() {
         // A packet whose every lane carries, by the visible density, takes
-        // `fill_visible_full` (on AVX2 machines its intrinsics, four lanes at a time and
-        // the rest lane by lane): its baseline body, called directly, and the dispatched
-        // draw both give the packet built lane by lane, and the colour-matching functions
-        // `lane_cmf` finds for it, bit for bit (edges of u included). Widths 1, 3, 4, 6,
-        // 8 and 16 take every path: no group of four, one, one and a rest, two, four.
+        // `fill_visible_full` (on AVX2 machines its intrinsics for widths that are
+        // multiples of four, four lanes at a time; the baseline body for the others): its
+        // baseline body, called directly, and the dispatched draw both give the packet
+        // built lane by lane, and the colour-matching functions `lane_cmf` finds for it,
+        // bit for bit (edges of u included). Widths 4, 8 and 16 take the intrinsics with
+        // one, two and four groups of four; 1, 3 and 6 the dispatch's baseline path.
         full_draws_match_lane_by_lane::<8>(5000);
         full_draws_match_lane_by_lane::<1>(500);
         full_draws_match_lane_by_lane::<3>(500);
