@@ -433,7 +433,9 @@ pub fn scene(f: &SceneFile, ctx: &Ctx, ior: IorResolver) -> R<Scene> {
         top_build_time: Default::default(),
         enclosing: Vec::new(),
         alone: Vec::new(),
+        absorbed: Vec::new(),
     };
+    scene.absorb_transforms();
     scene.build_accel();
     Ok(scene)
 }

@@ -178,7 +178,8 @@ mod tests {
         std::fs::write(dir.path().join("s.txt"), "# two\n0.5 1 -2 0.25\n\n3 0 0.1 2 # big\n").unwrap();
         let head = "[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\n[materials.m]\ndiffuse = 0.5\n\
                     [[object]]\nshape = \"plane\"\n";
-        let tf = "transform = [{ rotate = [0, 1, 0, 30] }, { translate = [1, 0, 0] }]\n";
+        // Not a similarity (an ellipsoid), so the spheres keep their transform (`absorb`).
+        let tf = "transform = [{ scale = [1, 2, 1] }, { rotate = [0, 1, 0, 30] }, { translate = [1, 0, 0] }]\n";
         let list = format!(
             "{head}[[object]]\nname = \"flake\"\nshape = \"spheres\"\nfile = \"s.txt\"\nmaterial = \"m\"\n{tf}"
         );

@@ -29,6 +29,13 @@ pub const MIN_VECTOR_LENGTH: f64 = 1e-12;
 /// covers them with margin, so only certain misses are rejected there.
 pub const SPHERE_REJECT_REL: f64 = 16.0 * f64::EPSILON;
 
+/// Relative agreement (dimensionless, of the squared column length) below which a linear
+/// map's columns count as orthogonal and of one length, so that a sphere under it stays a
+/// sphere (`scene::absorb`): rotations built from quaternions in f64 miss orthogonality by
+/// a few ε, and any map farther from a similarity than this is kept as a transform (an
+/// ellipsoid), exactly as before.
+pub const SIMILARITY_REL: f64 = 1e-12;
+
 /// Minimum path weight default (dimensionless): a branch whose accumulated weight falls
 /// below this contributes less than half an 8-bit code value at full white, so it is cut.
 pub const DEFAULT_MIN_WEIGHT: f64 = 1e-3;

@@ -1,6 +1,7 @@
 //! The scene: objects (shape, material, optional transform), materials, lights, camera
 //! and render settings, with the world-space intersection queries the integrator uses.
 
+mod absorb;
 mod flatten;
 pub mod light;
 pub mod report;
@@ -258,6 +259,9 @@ pub struct Scene {
     /// that box that hits the object hits it before anything else (`intersect_from`).
     /// Empty when no object is alone. Set by `build_accel`.
     pub alone: Vec<Option<Aabb>>,
+    /// The objects whose transform their shape took into its own parameters at load
+    /// (`Scene::absorb_transforms`): they are placed in world space, with no transform.
+    pub absorbed: Vec<u32>,
 }
 
 impl Scene {
@@ -609,6 +613,10 @@ mod tests {
 
     const SPHERE: &str = "[[object]]\nshape = \"sphere\"\ncenter = [0, 0.5, 0]\nradius = 0.5\n";
 
+    /// A textured material: a box or polyhedron of it keeps its rotation as a transform
+    /// (its uv are object space), where an untextured one is absorbed (`absorb`).
+    const CHECKER: &str = "[materials.check]\ndiffuse = { checker = [[0.1, 0.1, 0.1], [0.9, 0.9, 0.9]], scale = 1.0 }\n";
+
     #[test]
     fn small_scenes_of_cheap_shapes_are_tested_in_order_with_the_walks_answers() {
         // A plane, two overlapping spheres (so some rays meet both) and a rotated box: the
@@ -616,10 +624,11 @@ mod tests {
         // the same object at the same distance, bit for bit, and every occlusion answer
         // agrees, including rays that start inside the objects and segments that stop
         // short of them.
+        // The box is textured, so it keeps its transform (`absorb`).
         let cheap = load(&format!(
-            "[[object]]\nshape = \"plane\"\nnormal = [0, 1, 0]\noffset = 0\n{SPHERE}\
+            "{CHECKER}[[object]]\nshape = \"plane\"\nnormal = [0, 1, 0]\noffset = 0\n{SPHERE}\
              [[object]]\nshape = \"sphere\"\ncenter = [0.4, 0.6, 0.1]\nradius = 0.45\n\
-             [[object]]\nshape = \"box\"\nmin = [-1.5, 0, -0.5]\nmax = [-0.7, 1, 0.5]\n\
+             [[object]]\nshape = \"box\"\nmin = [-1.5, 0, -0.5]\nmax = [-0.7, 1, 0.5]\nmaterial = \"check\"\n\
              transform = [{{ rotate = [0, 1, 0, 30] }}]\n"
         ));
         assert!(cheap.bvh.is_flat() && cheap.bvh.always_tested() == [0, 1, 2, 3]);
@@ -660,9 +669,11 @@ mod tests {
         // A cube of edge 1.5 turned 30° about y and moved: its own sphere, radius 0.75·√3
         // about the moved centre (the world box's sphere is larger: the turned cube's box
         // is 2.05 wide in x and z), widened by 1e-9.
-        let cube = "[[object]]\nshape = \"box\"\nmin = [-0.75, -0.75, -0.75]\nmax = [0.75, 0.75, 0.75]\n";
+        // Textured, so that the transform stays (`absorb`).
+        let cube = "[[object]]\nshape = \"box\"\nmin = [-0.75, -0.75, -0.75]\nmax = [0.75, 0.75, 0.75]\n\
+                    material = \"check\"\n";
         let s =
-            load(&format!("{cube}transform = [{{ rotate = [0, 1, 0, 30] }}, {{ translate = [1.3, 0.75, -0.6] }}]\n"));
+            load(&format!("{CHECKER}{cube}transform = [{{ rotate = [0, 1, 0, 30] }}, {{ translate = [1.3, 0.75, -0.6] }}]\n"));
         let e = s.enclosing[0].as_ref().unwrap();
         assert!((e.center - Vec3::new(1.3, 0.75, -0.6)).length() < 1e-15, "{:?}", e.center);
         let want = 0.75 * 3f64.sqrt() * (1.0 + 1e-9);
@@ -670,7 +681,7 @@ mod tests {
         // Under a shear-like map (a non-uniform scale, then turns about two axes) every
         // corner of the box lies inside, and the sphere is no larger than the world box's.
         let s = load(&format!(
-            "{cube}transform = [{{ scale = [2, 0.5, 1] }}, {{ rotate = [1, 0, 0, 40] }}, {{ rotate = [0, 0, 1, 25] }}]\n"
+            "{CHECKER}{cube}transform = [{{ scale = [2, 0.5, 1] }}, {{ rotate = [1, 0, 0, 40] }}, {{ rotate = [0, 0, 1, 25] }}]\n"
         ));
         let (e, m) = (s.enclosing[0].as_ref().unwrap(), s.objects[0].transform.as_ref().unwrap());
         let world = s.object_bounds(0);
@@ -684,10 +695,10 @@ mod tests {
         assert!(!s.misses_enclosing(0, &Ray::new(Vec3::new(-5.0, 0.0, 0.0), Vec3::X)));
         // Untransformed and unbounded objects have none; a scene that walks its BVH keeps none.
         let plane = "[[object]]\nshape = \"plane\"\nnormal = [0, 1, 0]\noffset = 0\n";
-        let s = load(&format!("{cube}{plane}{plane}transform = [{{ translate = [0, 1, 0] }}]\n"));
+        let s = load(&format!("{CHECKER}{cube}{plane}{plane}transform = [{{ translate = [0, 1, 0] }}]\n"));
         assert!(s.enclosing.iter().all(Option::is_none) && s.enclosing.len() == 3);
         let many = format!("{cube}transform = [{{ rotate = [0, 1, 0, 30] }}]\n").repeat(SCENE_LINEAR_MAX_OBJECTS + 1);
-        assert!(load(&many).enclosing.is_empty());
+        assert!(load(&format!("{CHECKER}{many}")).enclosing.is_empty());
     }
 
     #[test]
