@@ -15,6 +15,8 @@
 //!   feeler could reach it). Transparent shadows only when the scene has something
 //!   transparent and does not ask for opaque shadows; otherwise an any-hit query.
 //! - Beer-Lambert: only for rays inside an absorbing medium.
+//! - Transforms: taken into the shape's own parameters where its family allows
+//!   (`scene::absorb`), so only the other objects' rays go to object space.
 
 use crate::material::Material;
 use crate::optics::fresnel::FresnelMode;
@@ -202,6 +204,32 @@ pub fn plan(scene: &Scene) -> String {
     } else {
         "  shadows: any-hit query, stops at the first occluder".into()
     });
+    // Objects by name (or index), at most six named, else counted.
+    let objects = |ids: &[u32]| -> String {
+        match ids.len() {
+            0 => "none".into(),
+            1..=6 => ids
+                .iter()
+                .map(|&i| match scene.object_names[i as usize].as_str() {
+                    "" => format!("object {i}"),
+                    n => n.to_string(),
+                })
+                .collect::<Vec<_>>()
+                .join(", "),
+            n => format!("{n} objects"),
+        }
+    };
+    let kept: Vec<u32> =
+        (0..scene.objects.len() as u32).filter(|&i| scene.objects[i as usize].transform.is_some()).collect();
+    line(if scene.absorbed.is_empty() && kept.is_empty() {
+        "  transforms: none".into()
+    } else {
+        format!(
+            "  transforms: absorbed into the shape (tested in world space) for {}; by ray transformation for {}",
+            objects(&scene.absorbed),
+            objects(&kept)
+        )
+    });
     let absorbing = names(used.iter().copied().filter(|m| m.absorption.is_some()));
     line(if absorbing == "none" {
         "  Beer-Lambert: no absorbing media".into()
@@ -240,6 +268,7 @@ plan:
   shadow feelers: from checks, diamond, flint, heavy; none from stripe (no diffuse or specular term)
   feelers skipped where N·L <= 0 (light behind the surface)
   shadows: feelers pass through transparent objects, attenuated by r_t·(1 - F) and Beer-Lambert; stop at the first opaque object
+  transforms: absorbed into the shape (tested in world space) for none; by ray transformation for prism, gem
   Beer-Lambert: no absorbing media
 ";
         assert_eq!(p, want, "{p}");
@@ -261,5 +290,8 @@ plan:
         assert!(plan(&sc).contains("  shadows: any-hit query, stops at the first occluder\n"));
         sc.settings.mode = RenderMode::Spectral;
         assert!(plan(&sc).contains("--mode auto would do RGB-equivalent work"));
+        assert!(plan(&sc).contains("  transforms: none\n"));
+        let p = plan(&load("peers/scene_a.toml"));
+        assert!(p.contains("  transforms: absorbed into the shape (tested in world space) for box; by ray transformation for none\n"), "{p}");
     }
 }

@@ -7,6 +7,8 @@
 //! For p = A·q + b (object point q, world point p):
 //! - a half-space n·q ≤ d becomes (A⁻ᵀn)·p ≤ d + (A⁻ᵀn)·b, for any invertible A: so a
 //!   polyhedron's planes and an infinite plane map exactly (up to rounding);
+//! - a polygon's vertices map to world space (A·v + b), for any invertible A: a planar
+//!   polygon stays planar, and the map keeps which points are inside;
 //! - a box is the polyhedron of its six faces; when A is diagonal it stays an
 //!   axis-aligned box, with corners A·min + b and A·max + b;
 //! - a sphere stays a sphere when A is a similarity (orthogonal columns of one length s,
@@ -16,13 +18,13 @@
 //! so an object whose material is textured is absorbed only when its uv cannot change:
 //! a box under a diagonal map with positive entries, a sphere under a translation and a
 //! positive uniform scale. Every other shape (meshes, which share one BVH among their
-//! instances, the torus, quadrics, superquadrics, ratioquadrics, implicit surfaces,
-//! polygons and triangles) keeps its transform.
+//! instances, the torus, quadrics, superquadrics, ratioquadrics, implicit surfaces and
+//! triangles) keeps its transform.
 
 use super::{Object, Scene};
 use crate::math::fp::SIMILARITY_REL;
 use crate::math::{Transform, Vec3};
-use crate::shapes::{AaBox, Plane, Polyhedron, Shape, Sphere};
+use crate::shapes::{AaBox, Plane, Polygon, Polyhedron, Shape, Sphere};
 
 /// The half-space rows `[n, d]` (n·q ≤ d) of the box's six faces.
 fn box_rows(b: &AaBox) -> Vec<[f64; 4]> {
@@ -94,11 +96,16 @@ pub fn absorbed(o: &Object, textured: bool) -> Option<Shape> {
             Some(Shape::Box(AaBox { min: p.min(q), max: p.max(q) }))
         }
         Shape::Box(b) if !textured => polyhedron(box_rows(b)),
+        Shape::Polygon(p) if !textured => {
+            let verts: Vec<Vec3> = p.vertices().iter().map(|&v| m.point_to_world(v)).collect();
+            Polygon::new(&verts, p.rule).ok().map(Shape::Polygon)
+        }
         Shape::Sphere(s) => {
             let k = similarity_scale(m)?;
             if textured {
                 let a = m.to_world.matrix3;
-                let uniform = is_diagonal(m) && a.x_axis.x > 0.0 && a.x_axis.x == a.y_axis.y && a.y_axis.y == a.z_axis.z;
+                let uniform =
+                    is_diagonal(m) && a.x_axis.x > 0.0 && a.x_axis.x == a.y_axis.y && a.y_axis.y == a.z_axis.z;
                 if !uniform {
                     return None;
                 }
@@ -162,7 +169,8 @@ mod tests {
                     break v.normalize();
                 }
             };
-            let origin = if k % 2 == 0 { inside } else { inside - 6.0 * dir + Vec3::new(0.3, -0.2, 0.1) * rng.next_f64() };
+            let origin =
+                if k % 2 == 0 { inside } else { inside - 6.0 * dir + Vec3::new(0.3, -0.2, 0.1) * rng.next_f64() };
             let ray = Ray::new(origin, dir);
             let (a, b) = (by_ray_transform(o, &ray), in_world(shape, &ray));
             match (a, b) {
@@ -209,12 +217,45 @@ mod tests {
         let Shape::Polyhedron(p) = &s else { panic!("a rotated box is a polyhedron: {s:?}") };
         assert_eq!(p.planes().len(), 6);
         // The world box of the vertices: the rotated footprint's corners (widened by the
-    // load tolerance, a few 1e-9).
+        // load tolerance, a few 1e-9).
         let (c, sn) = (35f64.to_radians().cos(), 35f64.to_radians().sin());
         let half = 0.6 * (c + sn);
         let bb = p.bounds();
         assert!((bb.max.x - (2.3 + half)).abs() < 1e-8 && (bb.min.z - (-0.3 - half)).abs() < 1e-8, "{bb:?}");
         agrees(&o, &s, Vec3::new(2.3, 0.6, -0.3));
+    }
+
+    #[test]
+    fn a_turned_star_polygon_keeps_its_hits_under_both_rules() {
+        // The primitives scene's five-pointed star, whose centre the two rules disagree on.
+        let star: Vec<Vec3> = (0..5)
+            .map(|k| {
+                let a = (90.0 + 144.0 * k as f64).to_radians();
+                Vec3::new(0.55 * a.cos(), 0.55 * a.sin(), 0.0)
+            })
+            .collect();
+        let m = Transform::translate(Vec3::new(0.1, 0.6, 1.6)) * Transform::rotate(Vec3::Y, 15.0);
+        for rule in [crate::shapes::FillRule::EvenOdd, crate::shapes::FillRule::NonZero] {
+            let o = object(Shape::Polygon(Polygon::new(&star, rule).unwrap()), m);
+            let s = absorbed(&o, false).unwrap();
+            let mut rng = Rng::for_pixel(3, 0);
+            let (mut hits, mut centre) = (0, 0);
+            for _ in 0..4000 {
+                let target = m.transform_point3(Vec3::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5, 0.0) * 1.2);
+                let origin = Vec3::new(0.1, 0.6, 1.6) + Vec3::new(1.0, 0.3, 4.0);
+                let ray = Ray::new(origin, (target - origin).normalize());
+                let (a, b) = (by_ray_transform(&o, &ray), in_world(&s, &ray));
+                assert_eq!(a.is_some(), b.is_some(), "{ray:?}");
+                if let (Some((ta, _)), Some((tb, _))) = (a, b) {
+                    assert!((ta - tb).abs() < 1e-12);
+                    hits += 1;
+                    centre += ((ray.at(tb) - Vec3::new(0.1, 0.6, 1.6)).length() < 0.1) as u32;
+                }
+            }
+            // Even-odd leaves the pentagon in the middle out, non-zero fills it.
+            let want_centre = rule == crate::shapes::FillRule::NonZero;
+            assert!(hits > 500 && (centre > 0) == want_centre, "{rule:?}: {hits} hits, {centre} central");
+        }
     }
 
     #[test]

@@ -615,7 +615,8 @@ mod tests {
 
     /// A textured material: a box or polyhedron of it keeps its rotation as a transform
     /// (its uv are object space), where an untextured one is absorbed (`absorb`).
-    const CHECKER: &str = "[materials.check]\ndiffuse = { checker = [[0.1, 0.1, 0.1], [0.9, 0.9, 0.9]], scale = 1.0 }\n";
+    const CHECKER: &str =
+        "[materials.check]\ndiffuse = { checker = [[0.1, 0.1, 0.1], [0.9, 0.9, 0.9]], scale = 1.0 }\n";
 
     #[test]
     fn small_scenes_of_cheap_shapes_are_tested_in_order_with_the_walks_answers() {
@@ -672,8 +673,9 @@ mod tests {
         // Textured, so that the transform stays (`absorb`).
         let cube = "[[object]]\nshape = \"box\"\nmin = [-0.75, -0.75, -0.75]\nmax = [0.75, 0.75, 0.75]\n\
                     material = \"check\"\n";
-        let s =
-            load(&format!("{CHECKER}{cube}transform = [{{ rotate = [0, 1, 0, 30] }}, {{ translate = [1.3, 0.75, -0.6] }}]\n"));
+        let s = load(&format!(
+            "{CHECKER}{cube}transform = [{{ rotate = [0, 1, 0, 30] }}, {{ translate = [1.3, 0.75, -0.6] }}]\n"
+        ));
         let e = s.enclosing[0].as_ref().unwrap();
         assert!((e.center - Vec3::new(1.3, 0.75, -0.6)).length() < 1e-15, "{:?}", e.center);
         let want = 0.75 * 3f64.sqrt() * (1.0 + 1e-9);
