@@ -291,7 +291,10 @@ plan:
         sc.settings.mode = RenderMode::Spectral;
         assert!(plan(&sc).contains("--mode auto would do RGB-equivalent work"));
         assert!(plan(&sc).contains("  transforms: none\n"));
-        let p = plan(&load("peers/scene_a.toml"));
-        assert!(p.contains("  transforms: absorbed into the shape (tested in world space) for box; by ray transformation for none\n"), "{p}");
+        let p = plan(&load("peers/glass.toml"));
+        assert!(
+            p.contains("  transforms: absorbed into the shape (tested in world space) for prism; by ray transformation for box\n"),
+            "{p}"
+        );
     }
 }

@@ -9,8 +9,12 @@
 //!   polyhedron's planes and an infinite plane map exactly (up to rounding);
 //! - a polygon's vertices map to world space (A·v + b), for any invertible A: a planar
 //!   polygon stays planar, and the map keeps which points are inside;
-//! - a box is the polyhedron of its six faces; when A is diagonal it stays an
-//!   axis-aligned box, with corners A·min + b and A·max + b;
+//! - a box under a diagonal A stays an axis-aligned box, with corners A·min + b and
+//!   A·max + b. Under any other map it keeps its transform: as the polyhedron of its six
+//!   faces it would absorb it, but its slab test on the object-space ray, culled first by
+//!   its enclosing sphere in a scene of a few objects, costs less (callgrind, the peers'
+//!   Scene A in RGB at 160×120: 263.1 M instructions against 284.3 M as a polyhedron;
+//!   the glass scene 578.2 M against 573.8 M);
 //! - a sphere stays a sphere when A is a similarity (orthogonal columns of one length s,
 //!   `fp::SIMILARITY_REL`): centre A·c + b, radius s·r.
 //!
@@ -25,18 +29,6 @@ use super::{Object, Scene};
 use crate::math::fp::SIMILARITY_REL;
 use crate::math::{Transform, Vec3};
 use crate::shapes::{AaBox, Plane, Polygon, Polyhedron, Shape, Sphere};
-
-/// The half-space rows `[n, d]` (n·q ≤ d) of the box's six faces.
-fn box_rows(b: &AaBox) -> Vec<[f64; 4]> {
-    vec![
-        [1.0, 0.0, 0.0, b.max.x],
-        [-1.0, 0.0, 0.0, -b.min.x],
-        [0.0, 1.0, 0.0, b.max.y],
-        [0.0, -1.0, 0.0, -b.min.y],
-        [0.0, 0.0, 1.0, b.max.z],
-        [0.0, 0.0, -1.0, -b.min.z],
-    ]
-}
 
 /// The world row of the object-space half-space `[n, d]` under `m` (not normalised).
 fn map_row(m: &Transform, r: [f64; 4]) -> [f64; 4] {
@@ -95,7 +87,6 @@ pub fn absorbed(o: &Object, textured: bool) -> Option<Shape> {
             let (p, q) = (m.point_to_world(b.min), m.point_to_world(b.max));
             Some(Shape::Box(AaBox { min: p.min(q), max: p.max(q) }))
         }
-        Shape::Box(b) if !textured => polyhedron(box_rows(b)),
         Shape::Polygon(p) if !textured => {
             let verts: Vec<Vec3> = p.vertices().iter().map(|&v| m.point_to_world(v)).collect();
             Polygon::new(&verts, p.rule).ok().map(Shape::Polygon)
@@ -157,8 +148,8 @@ mod tests {
     }
 
     /// Rays from around the object, and from its inside, agree in hit distance and normal
-    /// with the transformed object's (to a few ulps of the distances here: 1e-12 scene
-    /// units over lengths below 20), and miss where it misses.
+    /// with the transformed object's (to a few ulps: 1e-12 of the distance, or of one
+    /// scene unit below it), and miss where it misses.
     fn agrees(o: &Object, shape: &Shape, inside: Vec3) {
         let mut rng = Rng::for_pixel(7, 0);
         let mut hits = 0;
@@ -177,7 +168,7 @@ mod tests {
                 (None, None) => {}
                 (Some((ta, na)), Some((tb, nb))) => {
                     hits += 1;
-                    assert!((ta - tb).abs() < 1e-12, "t {ta} against {tb} for {ray:?}");
+                    assert!((ta - tb).abs() < 1e-12 * ta.max(1.0), "t {ta} against {tb} for {ray:?}");
                     assert!((na - nb).length() < 1e-12, "n {na} against {nb}");
                 }
                 _ => {
@@ -192,7 +183,7 @@ mod tests {
     }
 
     #[test]
-    fn a_rotated_polyhedron_and_box_become_world_polyhedra_with_the_same_hits() {
+    fn turned_polyhedra_and_planes_become_world_shapes_with_the_same_hits() {
         let prism = Polyhedron::new(&[
             [0.0, -1.0, 0.0, 0.0],
             [0.0, 0.5, -0.866025404, 0.519615242],
@@ -210,19 +201,34 @@ mod tests {
         agrees(&o, &s, Vec3::new(0.0, 1.3, 2.0));
         assert!(absorbed(&o, true).is_none(), "a textured face's uv frame is object space");
 
-        let b = AaBox { min: Vec3::new(-0.6, 0.0, -0.6), max: Vec3::new(0.6, 1.3, 0.6) };
+        // The glass scene's box as six planes, turned 35° about y: the world box of its
+        // vertices is the turned footprint's (widened by the load tolerance, a few 1e-9).
+        let cube = Polyhedron::new(&[
+            [1.0, 0.0, 0.0, 0.6],
+            [-1.0, 0.0, 0.0, 0.6],
+            [0.0, 1.0, 0.0, 1.3],
+            [0.0, -1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.6],
+            [0.0, 0.0, -1.0, 0.6],
+        ])
+        .unwrap();
         let m = Transform::translate(Vec3::new(2.3, 0.0, -0.3)) * Transform::rotate(Vec3::Y, -35.0);
-        let o = object(Shape::Box(b), m);
+        let o = object(Shape::Polyhedron(Box::new(cube)), m);
         let s = absorbed(&o, false).unwrap();
-        let Shape::Polyhedron(p) = &s else { panic!("a rotated box is a polyhedron: {s:?}") };
-        assert_eq!(p.planes().len(), 6);
-        // The world box of the vertices: the rotated footprint's corners (widened by the
-        // load tolerance, a few 1e-9).
+        let Shape::Polyhedron(p) = &s else { panic!("{s:?}") };
         let (c, sn) = (35f64.to_radians().cos(), 35f64.to_radians().sin());
         let half = 0.6 * (c + sn);
         let bb = p.bounds();
         assert!((bb.max.x - (2.3 + half)).abs() < 1e-8 && (bb.min.z - (-0.3 - half)).abs() < 1e-8, "{bb:?}");
+        assert!((bb.min.y).abs() < 1e-8 && (bb.max.y - 1.3).abs() < 1e-8, "{bb:?}");
         agrees(&o, &s, Vec3::new(2.3, 0.6, -0.3));
+        // The same box as a `box` keeps its transform (its slab test costs less).
+        let b = AaBox { min: Vec3::new(-0.6, 0.0, -0.6), max: Vec3::new(0.6, 1.3, 0.6) };
+        assert!(absorbed(&object(Shape::Box(b), m), false).is_none());
+        // A plane, turned and moved: the same hits.
+        let o = object(Shape::Plane(Plane::new(Vec3::new(0.2, 1.0, 0.1), Vec3::ZERO)), m);
+        let s = absorbed(&o, false).unwrap();
+        agrees(&o, &s, Vec3::new(2.3, 0.5, -0.3));
     }
 
     #[test]
@@ -299,12 +305,21 @@ diffuse = { checker = [[0.1, 0.1, 0.1], [0.9, 0.9, 0.9]], scale = 1.0 }
 shape = "box"
 min = [-1, -1, -1]
 max = [1, 1, 1]
+material = "check"
+transform = [{ scale = [2, 1, 1] }, { translate = [0, 1, 0] }]
+[[object]]
+shape = "polyhedron"
+planes = [[1, 0, 0, 1], [-1, 0, 0, 1], [0, 1, 0, 1], [0, -1, 0, 1], [0, 0, 1, 1], [0, 0, -1, 1]]
+material = "check"
 transform = [{ rotate = [0, 1, 0, 30] }]
 [[object]]
 shape = "box"
 min = [-1, -1, -1]
 max = [1, 1, 1]
-material = "check"
+transform = [{ rotate = [0, 1, 0, 30] }]
+[[object]]
+shape = "polyhedron"
+planes = [[1, 0, 0, 1], [-1, 0, 0, 1], [0, 1, 0, 1], [0, -1, 0, 1], [0, 0, 1, 1], [0, 0, -1, 1]]
 transform = [{ rotate = [0, 1, 0, 30] }]
 [[object]]
 shape = "torus"
@@ -316,8 +331,13 @@ transform = [{ translate = [0, 1, 0] }]
             std::path::Path::new("."),
         )
         .unwrap();
-        assert_eq!(scene.absorbed, vec![0]);
-        assert!(matches!(scene.objects[0].shape, Shape::Polyhedron(_)) && scene.objects[0].transform.is_none());
-        assert!(scene.objects[1].transform.is_some() && scene.objects[2].transform.is_some());
+        // A textured box scaled by positive factors, and an untextured polyhedron; not a
+        // textured polyhedron, a turned box or a torus.
+        assert_eq!(scene.absorbed, vec![0, 3]);
+        let want = AaBox { min: Vec3::new(-2.0, 0.0, -1.0), max: Vec3::new(2.0, 2.0, 1.0) };
+        assert_eq!(scene.objects[0].shape, Shape::Box(want));
+        assert!(matches!(scene.objects[3].shape, Shape::Polyhedron(_)));
+        let kept: Vec<bool> = scene.objects.iter().map(|o| o.transform.is_some()).collect();
+        assert_eq!(kept, [false, true, true, false, true]);
     }
 }
