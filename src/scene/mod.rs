@@ -113,6 +113,21 @@ pub struct Object {
     pub transform: Option<Arc<Transform>>,
 }
 
+/// An object's `Scene::alone` record: its world box, and the untransformed planes that
+/// reach into it (a glass box standing on the floor), split by where the full search
+/// tests them: before the object (every plane when the BVH is walked, since planes are
+/// unbounded and tested first; in a list tested in order, those listed before it) or after
+/// it (in a list, those listed after it), so that equal distances resolve as there.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Alone {
+    /// The object's world box.
+    pub bounds: Aabb,
+    /// Planes the full search tests before the object.
+    pub before: Box<[u32]>,
+    /// Planes the full search tests after the object.
+    pub after: Box<[u32]>,
+}
+
 /// The nearest hit in the scene.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SceneHit {
@@ -252,13 +267,13 @@ pub struct Scene {
     /// too few of them to pay (callgrind, RGB at 160×120: the peers' glass scene 198.4 M
     /// instructions with it, 195.9 M without). Set by `build_accel`.
     pub enclosing: Vec<Option<Sphere>>,
-    /// Per object, its world box when nothing else in the scene reaches into it (no other
-    /// object's world box, nor any untransformed plane, meets the box widened by
-    /// `fp::ALONE_BOX_WIDEN_REL`: `alone_boxes`), for the objects a ray can be inside
-    /// (transparent ones of finite bounds); `None` for the others. A ray from a point of
-    /// that box that hits the object hits it before anything else (`intersect_from`).
-    /// Empty when no object is alone. Set by `build_accel`.
-    pub alone: Vec<Option<Aabb>>,
+    /// Per object, its world box when nothing else in the scene reaches into it but
+    /// untransformed planes (no other object's world box meets the box widened by
+    /// `fp::ALONE_BOX_WIDEN_REL`: `alone_boxes`), with those planes, for the objects a ray
+    /// can be inside (transparent ones of finite bounds); `None` for the others. A ray from
+    /// a point of that box that hits the object meets nothing else before it but those
+    /// planes (`intersect_from`). Empty when no object is alone. Set by `build_accel`.
+    pub alone: Vec<Option<Alone>>,
     /// The objects whose transform their shape took into its own parameters at load
     /// (`Scene::absorb_transforms`): they are placed in world space, with no transform.
     pub absorbed: Vec<u32>,
@@ -315,7 +330,7 @@ impl Scene {
     /// transparent object of finite bounds is checked against every other object, so
     /// scenes with more than `ALONE_MAX_PAIRS` such pairs keep none (their rays walk the
     /// tree as before).
-    fn alone_boxes(&self, bounds: &[Aabb]) -> Vec<Option<Aabb>> {
+    fn alone_boxes(&self, bounds: &[Aabb]) -> Vec<Option<Alone>> {
         let n = self.objects.len();
         let transparent = |i: usize| self.materials[self.objects[i].material as usize].is_transparent();
         let k = (0..n).filter(|&i| transparent(i)).count();
@@ -323,7 +338,7 @@ impl Scene {
             return Vec::new();
         }
         let candidate = |i: usize| transparent(i) && bounds[i].is_finite();
-        let alone: Vec<Option<Aabb>> = (0..n)
+        let alone: Vec<Option<Alone>> = (0..n)
             .map(|i| {
                 if !candidate(i) {
                     return None;
@@ -365,7 +380,27 @@ impl Scene {
                         }
                     }
                 };
-                (!(0..n).any(|j| j != i && reached(j))).then_some(b)
+                // Untransformed planes may reach in: the search below tests them too.
+                let is_plane =
+                    |j: usize| matches!((&self.objects[j].shape, &self.objects[j].transform), (Shape::Plane(_), None));
+                let others: Vec<usize> = (0..n).filter(|&j| j != i && reached(j)).collect();
+                if others.iter().any(|&j| !is_plane(j)) {
+                    return None;
+                }
+                // The planes in the order the full search tests them: `always_tested`
+                // first (every plane, and in a list every object), then the walk.
+                let order = self.bvh.always_tested();
+                let pos = |j: usize| order.iter().position(|&k| k as usize == j);
+                let mut planes: Vec<(usize, u32)> =
+                    others.iter().map(|&j| (pos(j).expect("planes are always tested"), j as u32)).collect();
+                planes.sort_unstable();
+                let at = pos(i).unwrap_or(usize::MAX);
+                let (before, after): (Vec<_>, Vec<_>) = planes.into_iter().partition(|&(k, _)| k < at);
+                Some(Alone {
+                    bounds: b,
+                    before: before.into_iter().map(|(_, j)| j).collect(),
+                    after: after.into_iter().map(|(_, j)| j).collect(),
+                })
             })
             .collect();
         // None alone: an empty list, so that a ray inside an object finds that out in one
@@ -394,16 +429,57 @@ impl Scene {
         stats: &mut Stats,
     ) -> Option<SceneHit> {
         if let Some(o) = inside.filter(|_| !self.alone.is_empty()) {
-            if let Some(Some(b)) = self.alone.get(o as usize) {
-                if b.contains(ray.origin, 0.0) {
+            if let Some(Some(a)) = self.alone.get(o as usize) {
+                if a.bounds.contains(ray.origin, 0.0) {
                     stats.tests += 1;
                     if let Some(hit) = self.intersect_object(o as usize, ray, t_max) {
-                        return Some(SceneHit { hit, object: o });
+                        if a.before.is_empty() && a.after.is_empty() {
+                            return Some(SceneHit { hit, object: o });
+                        }
+                        return Some(self.nearest_with_planes(a, o, hit, ray, t_max, skip, stats));
                     }
                 }
             }
         }
         self.intersect_skipping(ray, t_max, skip, stats)
+    }
+
+    /// The nearest of object `o`'s hit `hit` (found with `t_max`) and the planes of its
+    /// `Alone` record `a`, tested as the full search tests them (in its order, each with
+    /// the nearest distance so far, `skip` not at all), so ties resolve as there: with the
+    /// object's hit in the box, nothing else lies nearer.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn nearest_with_planes(
+        &self,
+        a: &Alone,
+        o: u32,
+        hit: Hit,
+        ray: &Ray,
+        t_max: f64,
+        skip: u32,
+        stats: &mut Stats,
+    ) -> SceneHit {
+        let (mut best, mut t) = (None, t_max);
+        let mut test = |planes: &[u32], best: &mut Option<SceneHit>, t: &mut f64| {
+            for &j in planes {
+                if j == skip {
+                    continue;
+                }
+                stats.tests += 1;
+                if let Some(h) = self.intersect_object(j as usize, ray, *t) {
+                    *t = h.t;
+                    *best = Some(SceneHit { hit: h, object: j });
+                }
+            }
+        };
+        test(&a.before, &mut best, &mut t);
+        if hit.t < t {
+            t = hit.t;
+            best = Some(SceneHit { hit, object: o });
+        }
+        test(&a.after, &mut best, &mut t);
+        best.expect("the object's own hit is below t_max")
     }
 
     /// The hit of `ray` with object `i`, if nearer than `t_max`.
@@ -705,9 +781,10 @@ mod tests {
 
     #[test]
     fn a_transparent_object_alone_in_its_box_answers_rays_from_inside_as_the_walk() {
-        // A floating glass sphere is alone; a glass box standing on the floor plane (its
-        // bottom face on the plane) is not, nor is a glass sphere holding a small opaque
-        // one, nor the small one (inside the other's box); opaque objects get no box.
+        // A floating glass sphere is alone; so is a glass box standing on the floor plane
+        // (its bottom face on the plane), but for the plane, which its rays test too; not a
+        // glass sphere holding a small opaque one, nor the small one (inside the other's
+        // box); opaque objects get no box.
         let glass = "[materials.glass]\ntransmit = 1.0\nior = 1.5\n";
         let sphere =
             |c: [f64; 3], r: f64, m: &str| format!("[[object]]\nshape = \"sphere\"\ncenter = {c:?}\nradius = {r}\n{m}");
@@ -719,17 +796,33 @@ mod tests {
             sphere([3.2, 2.1, 0.0], 0.2, ""),
         ));
         assert!(!s.bvh.is_flat());
-        assert_eq!(s.alone.iter().map(Option::is_some).collect::<Vec<_>>(), [false, true, false, false, false]);
-        assert_eq!(s.alone[1], Some(s.object_bounds(1)));
+        assert_eq!(s.alone.iter().map(Option::is_some).collect::<Vec<_>>(), [false, true, true, false, false]);
+        let alone = |b: Aabb, before: &[u32], after: &[u32]| {
+            Some(Alone { bounds: b, before: before.into(), after: after.into() })
+        };
+        assert_eq!(s.alone[1], alone(s.object_bounds(1), &[], &[]));
+        assert_eq!(s.alone[2], alone(s.object_bounds(2), &[0], &[]));
         // A sphere resting on the floor touches it at one point: alone. Sunk into the
         // floor it is not, and with nothing alone the list is empty.
         let floor = "[[object]]\nshape = \"plane\"\nnormal = [0, 1, 0]\noffset = 0\n";
         let resting = load(&format!("{glass}{floor}{}", sphere([0.0, 0.8, 0.0], 0.8, "material = \"glass\"\n")));
-        assert_eq!(resting.alone, [None, Some(resting.object_bounds(1))]);
+        assert_eq!(resting.alone, [None, alone(resting.object_bounds(1), &[], &[])]);
         let sunk = load(&format!("{glass}{floor}{}", sphere([0.0, 0.7, 0.0], 0.8, "material = \"glass\"\n")));
-        assert!(sunk.alone.is_empty());
+        assert_eq!(sunk.alone, [None, alone(sunk.object_bounds(1), &[0], &[])]);
+        // In a list tested in order, a plane listed after the object is tested after it.
+        let after = load(&format!("{glass}{}{floor}", sphere([0.0, 0.7, 0.0], 0.8, "material = \"glass\"\n")));
+        assert!(after.bvh.is_flat());
+        assert_eq!(after.alone, [alone(after.object_bounds(0), &[], &[1]), None]);
+        // With a bounded object reaching in, nothing is alone and the list is empty.
+        let holding = load(&format!(
+            "{glass}{floor}{}{}",
+            sphere([0.0, 2.0, 0.0], 0.8, "material = \"glass\"\n"),
+            sphere([0.2, 2.1, 0.0], 0.2, "")
+        ));
+        assert!(holding.alone.is_empty());
         // From inside the resting sphere, rays towards the floor (many near the contact
-        // point) find what the full search finds.
+        // point) find what the full search finds; from inside the sunk one, and the one
+        // listed before its floor, too (the floor cuts them).
         let mut rng = Rng::for_pixel(13, 0);
         let mut next = move || rng.next_f64();
         let mut stats = Stats::default();
@@ -743,6 +836,14 @@ mod tests {
                 resting.intersect(&ray, f64::INFINITY, &mut stats),
             );
             assert_eq!(key(a), key(w), "{ray:?}");
+            let ray = Ray::new(o + Vec3::new(0.0, -0.1, 0.0), to - o);
+            for (sc, obj) in [(&sunk, 1), (&after, 0)] {
+                let (a, w) = (
+                    sc.intersect_from(&ray, f64::INFINITY, Some(obj), u32::MAX, &mut stats),
+                    sc.intersect(&ray, f64::INFINITY, &mut stats),
+                );
+                assert_eq!(key(a), key(w), "{ray:?}");
+            }
         }
         // Rays from inside each glass object: the same hit as the walk's, bit for bit.
         // Inside the sphere that holds the small one, some rays meet the small one first.
@@ -770,9 +871,11 @@ mod tests {
                 first[h.object as usize] += 1;
             }
         }
-        // Floors, not counts: the alone sphere answered many rays by itself, and the small
-        // sphere inside the other was met first often enough that a wrong shortcut shows.
-        assert!(first[1] > 5000 && first[4] > 100, "first hits per object {first:?}");
+        // Floors, not counts: the alone sphere answered many rays by itself, the floor was
+        // met first from inside the box standing on it (its bottom face and the floor are
+        // one plane, so those rays decide ties), and the small sphere inside the other was
+        // met first often enough that a wrong shortcut shows.
+        assert!(first[1] > 5000 && first[0] > 500 && first[4] > 100, "first hits per object {first:?}");
     }
 
     #[test]
