@@ -419,7 +419,7 @@ impl Scene {
     /// the segment from the origin to it lies in the box (both ends do, and a box is
     /// convex), and no other object reaches into the box. Otherwise, and when the ray
     /// misses it, the scene is searched as `intersect_skipping` does.
-    #[inline]
+    #[inline(always)]
     pub fn intersect_from(
         &self,
         ray: &Ray,
@@ -431,12 +431,13 @@ impl Scene {
         if let Some(o) = inside.filter(|_| !self.alone.is_empty()) {
             if let Some(Some(a)) = self.alone.get(o as usize) {
                 if a.bounds.contains(ray.origin, 0.0) {
-                    stats.tests += 1;
-                    if let Some(hit) = self.intersect_object(o as usize, ray, t_max) {
-                        if a.before.is_empty() && a.after.is_empty() {
+                    if a.before.is_empty() && a.after.is_empty() {
+                        stats.tests += 1;
+                        if let Some(hit) = self.intersect_object(o as usize, ray, t_max) {
                             return Some(SceneHit { hit, object: o });
                         }
-                        return Some(self.nearest_with_planes(a, o, hit, ray, t_max, skip, stats));
+                    } else if let Some(h) = self.nearest_with_planes(a, o, ray, t_max, skip, stats) {
+                        return Some(h);
                     }
                 }
             }
@@ -444,22 +445,23 @@ impl Scene {
         self.intersect_skipping(ray, t_max, skip, stats)
     }
 
-    /// The nearest of object `o`'s hit `hit` (found with `t_max`) and the planes of its
-    /// `Alone` record `a`, tested as the full search tests them (in its order, each with
-    /// the nearest distance so far, `skip` not at all), so ties resolve as there: with the
-    /// object's hit in the box, nothing else lies nearer.
-    #[allow(clippy::too_many_arguments)]
+    /// When object `o` is hit before `t_max`, the nearest of that hit and the planes of
+    /// its `Alone` record `a`, tested as the full search tests them (in its order, each
+    /// with the nearest distance so far, `skip` not at all), so ties resolve as there:
+    /// with the object's hit in the box, nothing else lies nearer. `None` when the object
+    /// is not hit (the caller searches the scene).
     #[inline(never)]
     fn nearest_with_planes(
         &self,
         a: &Alone,
         o: u32,
-        hit: Hit,
         ray: &Ray,
         t_max: f64,
         skip: u32,
         stats: &mut Stats,
-    ) -> SceneHit {
+    ) -> Option<SceneHit> {
+        stats.tests += 1;
+        let hit = self.intersect_object(o as usize, ray, t_max)?;
         let (mut best, mut t) = (None, t_max);
         let mut test = |planes: &[u32], best: &mut Option<SceneHit>, t: &mut f64| {
             for &j in planes {
@@ -479,7 +481,7 @@ impl Scene {
             best = Some(SceneHit { hit, object: o });
         }
         test(&a.after, &mut best, &mut t);
-        best.expect("the object's own hit is below t_max")
+        best
     }
 
     /// The hit of `ray` with object `i`, if nearer than `t_max`.
