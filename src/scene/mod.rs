@@ -415,10 +415,11 @@ impl Scene {
     /// The nearest hit of a secondary ray: `inside` is the object it starts inside (the
     /// innermost medium of its media stack), `skip` one it cannot meet
     /// (`Scene::never_returns`; `u32::MAX`: none). When `inside` has an `alone` box holding
-    /// the ray's origin, and the ray hits that object, the hit is the nearest in the scene:
-    /// the segment from the origin to it lies in the box (both ends do, and a box is
-    /// convex), and no other object reaches into the box. Otherwise, and when the ray
-    /// misses it, the scene is searched as `intersect_skipping` does.
+    /// the ray's origin, and the ray hits that object, the nearest of that hit and the
+    /// record's planes is the nearest in the scene: the segment from the origin to the
+    /// object's hit lies in the box (both ends do, and a box is convex), and no other object
+    /// reaches into the box. Otherwise, and when the ray misses it, the scene is searched
+    /// as `intersect_skipping` does. Inlined always: it sits on every secondary ray's path.
     #[inline(always)]
     pub fn intersect_from(
         &self,
