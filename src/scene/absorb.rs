@@ -8,7 +8,8 @@
 //! - a half-space n·q ≤ d becomes (A⁻ᵀn)·p ≤ d + (A⁻ᵀn)·b, for any invertible A: so a
 //!   polyhedron's planes and an infinite plane map exactly (up to rounding);
 //! - a polygon's vertices map to world space (A·v + b), for any invertible A: a planar
-//!   polygon stays planar, and the map keeps which points are inside;
+//!   polygon stays planar, and the map keeps which points are inside (a mirror reverses
+//!   the vertices' order, so that the normal keeps its side);
 //! - a box under a diagonal A stays an axis-aligned box, with corners A·min + b and
 //!   A·max + b. Under any other map it keeps its transform: as the polyhedron of its six
 //!   faces it would absorb it, but its slab test on the object-space ray, culled first by
@@ -88,7 +89,13 @@ pub fn absorbed(o: &Object, textured: bool) -> Option<Shape> {
             Some(Shape::Box(AaBox { min: p.min(q), max: p.max(q) }))
         }
         Shape::Polygon(p) if !textured => {
-            let verts: Vec<Vec3> = p.vertices().iter().map(|&v| m.point_to_world(v)).collect();
+            let mut verts: Vec<Vec3> = p.vertices().iter().map(|&v| m.point_to_world(v)).collect();
+            // The winding orients the normal (Newell's area vector, which A maps to
+            // det(A)·A⁻ᵀ times itself): a mirror reverses it, so the vertices are reversed
+            // to keep the side (A⁻ᵀ)n gives. Neither fill rule depends on the direction.
+            if m.to_world.matrix3.determinant() < 0.0 {
+                verts.reverse();
+            }
             Polygon::new(&verts, p.rule).ok().map(Shape::Polygon)
         }
         Shape::Sphere(s) => {
@@ -195,11 +202,14 @@ mod tests {
         let m = Transform::translate(Vec3::new(0.0, 1.0, 2.0))
             * Transform::rotate(Vec3::Y, -8.0)
             * Transform::scale(Vec3::new(1.0, 2.0, 0.5));
-        let o = object(Shape::Polyhedron(Box::new(prism)), m);
-        let s = absorbed(&o, false).expect("a polyhedron absorbs any affine map");
-        assert!(matches!(s, Shape::Polyhedron(_)));
-        agrees(&o, &s, Vec3::new(0.0, 1.3, 2.0));
-        assert!(absorbed(&o, true).is_none(), "a textured face's uv frame is object space");
+        // Also mirrored: the half-spaces, and so the outward normals, map either way.
+        for m in [m, m * Transform::scale(Vec3::new(1.0, 1.0, -1.0))] {
+            let o = object(Shape::Polyhedron(Box::new(prism.clone())), m);
+            let s = absorbed(&o, false).expect("a polyhedron absorbs any affine map");
+            assert!(matches!(s, Shape::Polyhedron(_)));
+            agrees(&o, &s, Vec3::new(0.0, 1.3, 2.0));
+            assert!(absorbed(&o, true).is_none(), "a textured face's uv frame is object space");
+        }
 
         // The glass scene's box as six planes, turned 35° about y: the world box of its
         // vertices is the turned footprint's (widened by the load tolerance, a few 1e-9).
@@ -240,8 +250,16 @@ mod tests {
                 Vec3::new(0.55 * a.cos(), 0.55 * a.sin(), 0.0)
             })
             .collect();
-        let m = Transform::translate(Vec3::new(0.1, 0.6, 1.6)) * Transform::rotate(Vec3::Y, 15.0);
-        for rule in [crate::shapes::FillRule::EvenOdd, crate::shapes::FillRule::NonZero] {
+        // Turned, and turned and mirrored: a mirror reverses the winding, which orients a
+        // polygon's normal, so the absorbed polygon must keep the transformed one's side.
+        let turned = Transform::translate(Vec3::new(0.1, 0.6, 1.6)) * Transform::rotate(Vec3::Y, 15.0);
+        let mirrored = turned * Transform::scale(Vec3::new(-1.0, 1.0, 1.0));
+        for (rule, m) in [
+            (crate::shapes::FillRule::EvenOdd, turned),
+            (crate::shapes::FillRule::NonZero, turned),
+            (crate::shapes::FillRule::EvenOdd, mirrored),
+            (crate::shapes::FillRule::NonZero, mirrored),
+        ] {
             let o = object(Shape::Polygon(Polygon::new(&star, rule).unwrap()), m);
             let s = absorbed(&o, false).unwrap();
             let mut rng = Rng::for_pixel(3, 0);
@@ -252,8 +270,9 @@ mod tests {
                 let ray = Ray::new(origin, (target - origin).normalize());
                 let (a, b) = (by_ray_transform(&o, &ray), in_world(&s, &ray));
                 assert_eq!(a.is_some(), b.is_some(), "{ray:?}");
-                if let (Some((ta, _)), Some((tb, _))) = (a, b) {
+                if let (Some((ta, na)), Some((tb, nb))) = (a, b) {
                     assert!((ta - tb).abs() < 1e-12);
+                    assert!((na - nb).length() < 1e-12, "normal {na} against {nb}");
                     hits += 1;
                     centre += ((ray.at(tb) - Vec3::new(0.1, 0.6, 1.6)).length() < 0.1) as u32;
                 }
