@@ -343,7 +343,9 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         let m = &scene.materials[si.material as usize];
         // Normals on the side the ray came from.
         let (n, ns) = if si.entering { (si.n, si.shading_n) } else { (-si.n, -si.shading_n) };
-        let v = -ray.dir.normalize();
+        // The unit direction, found once: the viewer, the incidence and the new rays use it.
+        let d = ray.dir.normalize();
+        let v = -d;
         let cd = m.diffuse.at(si.uv).sample(wl);
         // Without an ambient coefficient (mirrors, glass) the ambient light is not looked up:
         // the term would be +0 in every lane, as `zero()` is.
@@ -422,11 +424,10 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         }
 
         // Indices on both sides, per lane.
-        let cos_i = (-ray.dir.normalize().dot(n)).clamp(0.0, 1.0);
+        let cos_i = (-d.dot(n)).clamp(0.0, 1.0);
         let (n1, n2, media_t, dispersive) = self.interface(si, m, media, wl);
         let rs = m.reflect.sample(wl);
         let rt = if transparent { m.transmit.sample(wl) } else { SampledSpectrum::zero() };
-        let d = ray.dir.normalize();
 
         // Per-lane Fresnel and refracted direction. Non-dispersive interfaces evaluate
         // once and share the answer (`uniform`: one direction for every lane, and no
