@@ -65,13 +65,11 @@ fn is_diagonal(m: &Transform) -> bool {
 /// material reads uv); `None` keeps the object as it is.
 pub fn absorbed(o: &Object, textured: bool) -> Option<Shape> {
     let m = o.transform.as_deref()?;
-    let polyhedron = |rows: Vec<[f64; 4]>| {
-        let rows: Vec<[f64; 4]> = rows.into_iter().map(|r| map_row(m, r)).collect();
-        Polyhedron::new(&rows).ok().map(|p| Shape::Polyhedron(Box::new(p)))
-    };
     match &o.shape {
         Shape::Polyhedron(p) if !textured => {
-            polyhedron(p.planes().iter().map(|h| [h.normal.x, h.normal.y, h.normal.z, h.offset]).collect())
+            let rows: Vec<[f64; 4]> =
+                p.planes().iter().map(|h| map_row(m, [h.normal.x, h.normal.y, h.normal.z, h.offset])).collect();
+            Polyhedron::new(&rows).ok().map(|p| Shape::Polyhedron(Box::new(p)))
         }
         Shape::Plane(p) if !textured => {
             let r = map_row(m, [p.normal.x, p.normal.y, p.normal.z, p.offset]);

@@ -463,6 +463,8 @@ impl Scene {
     ) -> Option<SceneHit> {
         stats.tests += 1;
         let hit = self.intersect_object(o as usize, ray, t_max)?;
+        // The loop of `intersect_skipping`'s list, kept apart: as one shared helper it
+        // compiled that hot loop worse (whitted1980 RGB 260.2 M instructions against 256.4 M).
         let (mut best, mut t) = (None, t_max);
         let mut test = |planes: &[u32], best: &mut Option<SceneHit>, t: &mut f64| {
             for &j in planes {
