@@ -14,9 +14,12 @@ use super::ray_tree::{NodeId, RayKind, RayTreeSink};
 use crate::material::{phong_factors, Material};
 use crate::math::{fp, Ray, Vec3};
 use crate::optics::fresnel::{self, FresnelMode};
+use crate::optics::ior::LAMBDA_D_NM;
 use crate::optics::snell;
 use crate::scene::{Scene, Stats, SurfaceInteraction};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
+
+mod split;
 
 /// Deepest nesting of media tracked; deeper objects are treated as if entered from the
 /// innermost tracked medium.
@@ -145,7 +148,10 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
     #[inline]
     fn ior_of<const L: usize>(&self, m: &Material, wl: &SampledWavelengths<L>) -> (SampledSpectrum<L>, bool) {
         if !m.ior.is_dispersive() {
-            return (SampledSpectrum::splat(m.ior.n(wl.lambda_nm[0])), false);
+            // Evaluated at one fixed wavelength, not at a lane's: the value is the same
+            // for every packet, so the lanes of a split bundle (`split.rs`) read the index
+            // their one-lane rays would.
+            return (SampledSpectrum::splat(m.ior.n(LAMBDA_D_NM)), false);
         }
         let mut n = [1.0; L];
         for (i, v) in n.iter_mut().enumerate() {
@@ -444,20 +450,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         let mut dirs: [Option<Vec3>; L] = [None; L];
         let mut shared_dir: Option<Vec3> = None;
         if transparent {
-            let eval = |i: usize| -> (f64, Option<Vec3>) {
-                let t = snell::refract(d, n, n1[i] / n2[i]);
-                let f = match m.fresnel {
-                    FresnelMode::None => {
-                        if t.is_none() {
-                            1.0
-                        } else {
-                            0.0
-                        }
-                    }
-                    mode => fresnel::reflectance(mode, cos_i, n1[i], n2[i]).unwrap_or(0.0),
-                };
-                (f, t)
-            };
+            let eval = |i: usize| fresnel_refract(m.fresnel, d, n, cos_i, n1[i], n2[i]);
             if uniform {
                 let (f, t) = eval(0);
                 let pass = if t.is_some() { 1.0 - f } else { 0.0 };
@@ -505,6 +498,9 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
                     self.refract_group(si, n, dir, pending, wl, wt, depth, media_t, node, &mut lt);
                 }
             } else {
+                // The lanes grouped by direction, in the order they are traced.
+                let mut groups = [(0u64, Vec3::ZERO); L];
+                let mut count = 0;
                 while pending != 0 {
                     let first = pending.trailing_zeros() as usize;
                     let dir = dirs[first].expect("lanes with k_t > 0 refract");
@@ -521,11 +517,41 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
                         }
                     }
                     pending &= !group;
-                    self.refract_group(si, n, dir, group, wl, wt, depth, media_t, node, &mut lt);
+                    groups[count] = (group, dir);
+                    count += 1;
+                }
+                let groups = &groups[..count];
+                if !S::ENABLED && count > 1 && groups.iter().all(|g| g.0.count_ones() == 1) {
+                    // Every lane on its own: the one-lane rays are traced together.
+                    self.refract_split(si, n, groups, wl, wt, depth, media_t, &mut lt);
+                } else {
+                    for &(group, dir) in groups {
+                        self.refract_group(si, n, dir, group, wl, wt, depth, media_t, node, &mut lt);
+                    }
                 }
             }
             l += kt * lt;
         }
         l
     }
+}
+
+/// The reflectance F and the refracted direction (none under total internal reflection)
+/// of unit direction `d` meeting unit normal `n` (on `d`'s side, cos θᵢ = `cos_i`) between
+/// indices `n1` and `n2`; without a Fresnel term F is 1 under total internal reflection
+/// and 0 otherwise.
+#[inline(always)]
+fn fresnel_refract(mode: FresnelMode, d: Vec3, n: Vec3, cos_i: f64, n1: f64, n2: f64) -> (f64, Option<Vec3>) {
+    let t = snell::refract(d, n, n1 / n2);
+    let f = match mode {
+        FresnelMode::None => {
+            if t.is_none() {
+                1.0
+            } else {
+                0.0
+            }
+        }
+        mode => fresnel::reflectance(mode, cos_i, n1, n2).unwrap_or(0.0),
+    };
+    (f, t)
 }
