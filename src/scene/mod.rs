@@ -138,7 +138,7 @@ pub struct SceneHit {
 }
 
 /// The full world-space record at the nearest hit.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SurfaceInteraction {
     /// Ray parameter.
     pub t: f64,

@@ -125,7 +125,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         }
         // The medium's absorption, per lane, if the bundle travels in an absorbing one.
         let alpha = media.top().and_then(|o| self.material_of(o).absorption.as_ref()).map(|a| a.alpha(wl));
-        let mut sis = [None::<SurfaceInteraction>; L];
+        let mut sis = [SurfaceInteraction::default(); L];
         while pending != 0 {
             let first = pending.trailing_zeros() as usize;
             let object = hits[first].map(|h| h.object);
@@ -137,14 +137,14 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             }
             pending &= !group;
             for i in lanes(group) {
-                sis[i] = Some(scene.surface(&rays[i], &hits[i].expect("grouped lanes hit")));
+                sis[i] = scene.surface(&rays[i], hits[i].as_ref().expect("grouped lanes hit"));
             }
             // Lanes meeting the object from the other side than the first are a group of
             // their own (their media differ beyond it).
-            let entering = sis[first].expect("surface found").entering;
+            let entering = sis[first].entering;
             let mut from_side = [0u64; 2];
             for i in lanes(group) {
-                from_side[usize::from(sis[i].expect("surface found").entering != entering)] |= 1 << i;
+                from_side[usize::from(sis[i].entering != entering)] |= 1 << i;
             }
             for side in from_side {
                 let l = match side.count_ones() {
@@ -152,8 +152,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                     1 => {
                         let i = side.trailing_zeros() as usize;
                         let w1 = SampledSpectrum([weight[i]]);
-                        let si = sis[i].expect("surface found");
-                        let l1 = self.shade(&rays[i], &si, &wl.lane(i), depth, w1, media, NodeId(0));
+                        let l1 = self.shade(&rays[i], &sis[i], &wl.lane(i), depth, w1, media, NodeId(0));
                         let mut l = SampledSpectrum::zero();
                         l[i] = l1[0];
                         l
@@ -163,8 +162,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                 for i in lanes(side) {
                     let mut li = SampledSpectrum([l[i]]);
                     if let Some(alpha) = &alpha {
-                        let si = sis[i].expect("surface found");
-                        li *= SampledSpectrum([alpha[i] * (si.t * rays[i].dir.length())]).exp_neg();
+                        li *= SampledSpectrum([alpha[i] * (sis[i].t * rays[i].dir.length())]).exp_neg();
                     }
                     out[i] = fp::sanitize(li[0]);
                 }
@@ -180,22 +178,21 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         &mut self,
         rays: &[Ray; L],
         group: u64,
-        sis: &[Option<SurfaceInteraction>; L],
+        sis: &[SurfaceInteraction; L],
         wl: &SampledWavelengths<L>,
         depth: u32,
         weight: SampledSpectrum<L>,
         media: MediumStack,
     ) -> SampledSpectrum<L> {
         let scene = self.scene;
-        let s0 = sis[group.trailing_zeros() as usize].expect("surface found");
+        let s0 = &sis[group.trailing_zeros() as usize];
         let m = &scene.materials[s0.material as usize];
-        let si = |i: usize| sis[i].expect("surface found");
         // Per lane: normals on the side the ray came from, and the unit direction.
         let mut nv = [Vec3::ZERO; L];
         let mut nsv = [Vec3::ZERO; L];
         let mut dv = [Vec3::ZERO; L];
         for i in lanes(group) {
-            let s = si(i);
+            let s = &sis[i];
             (nv[i], nsv[i]) = if s0.entering { (s.n, s.shading_n) } else { (-s.n, -s.shading_n) };
             dv[i] = rays[i].dir.normalize();
         }
@@ -203,7 +200,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         let mut cd = m.diffuse.at(s0.uv).sample(wl);
         if m.diffuse.is_textured() {
             for i in lanes(group) {
-                cd[i] = m.diffuse.at(si(i).uv).sample(&wl.lane(i))[0];
+                cd[i] = m.diffuse.at(sis[i].uv).sample(&wl.lane(i))[0];
             }
         }
         let mut l = SampledSpectrum::zero();
@@ -229,7 +226,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                 }
                 let emitted = light.emission().sample(wl);
                 for i in lanes(group) {
-                    let s = si(i);
+                    let s = &sis[i];
                     let ls = light.sample(s.p);
                     if nv[i].dot(ls.to_light) <= 0.0 {
                         continue;
@@ -272,7 +269,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         if !m.is_reflective() && !transparent {
             return l;
         }
-        let (n1, n2, media_t, _) = self.interface(&s0, m, media, wl);
+        let (n1, n2, media_t, _) = self.interface(s0, m, media, wl);
         let rs = m.reflect.sample(wl);
         let rt = if transparent { m.transmit.sample(wl) } else { SampledSpectrum::zero() };
         let share = wl.share(1);
@@ -285,7 +282,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         let mut skips_r = [u32::MAX; L];
         let mut skips_t = skips_r;
         for i in lanes(group) {
-            let s = si(i);
+            let s = &sis[i];
             let (d, n) = (dv[i], nv[i]);
             let mut dir_t = None;
             if transparent {
