@@ -412,7 +412,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 let s = &out.stats;
                 let secs = out.elapsed.as_secs_f64();
                 eprintln!(
-                    "mode {} ({} lanes), {}x{} at {} spp\nrays: {} primary, {} shadow, {} reflected, {} refracted, {} total\nintersection tests: {}\ntime: {:.3} s, {:.3} Mrays/s",
+                    "mode {} ({} lanes), {}x{} at {} spp\nrays: {} primary, {} shadow, {} reflected, {} refracted, {} total ({} reflected and refracted in split bundles)\nintersection tests: {}\ntime: {:.3} s, {:.3} Mrays/s",
                     if out.mode == Mode::Rgb { "rgb" } else { "spectral" },
                     out.lanes,
                     sc.settings.width,
@@ -423,6 +423,7 @@ pub fn run(cli: Cli) -> Result<()> {
                     s.reflected,
                     s.refracted,
                     s.rays(),
+                    s.bundled,
                     s.tests,
                     secs,
                     s.rays() as f64 / secs.max(1e-9) / 1e6

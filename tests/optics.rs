@@ -367,3 +367,59 @@ fn shadow_feelers_through_transparent_objects_are_attenuated() {
     let (rec, _) = record_tree(&sc, &ray, Some(550.0));
     assert_eq!(rec.nodes[0].radiance[0], 0.0);
 }
+
+/// Radiance and ray counts of camera ray (x, y) of `sc` for wavelengths `wl`, traced for
+/// rendering (`NoTree`: exactly split packets go on as split bundles) and with the ray
+/// tree recorder (every split lane traced as its own one-lane ray).
+#[allow(clippy::type_complexity)]
+fn both_ways<const L: usize>(
+    sc: &Scene,
+    x: f64,
+    y: f64,
+    wl: &prism::spectrum::SampledWavelengths<L>,
+) -> ([u64; L], [u64; L], [u64; 2], [u64; 4], [u64; 4]) {
+    use prism::integrator::{NoTree, Whitted};
+    let ray = sc.camera.ray(x, y, sc.settings.width, sc.settings.height).unwrap();
+    let mut fast = Whitted::new(sc, NoTree);
+    let a = fast.radiance(&ray, wl);
+    let mut slow = Whitted::new(sc, Recorder::default());
+    let b = slow.radiance(&ray, wl);
+    let kinds = |s: &prism::scene::Stats| [s.primary, s.shadow, s.reflected, s.refracted];
+    (
+        a.0.map(f64::to_bits),
+        b.0.map(f64::to_bits),
+        [fast.stats.bundled, slow.stats.bundled],
+        kinds(&fast.stats),
+        kinds(&slow.stats),
+    )
+}
+
+#[test]
+fn split_bundles_give_the_one_lane_rays_bits() {
+    // The peers' glass scene: a dispersive prism, sphere and tinted (absorbing) box, split
+    // exactly (split_tolerance 0), over a checkered floor, with transparent shadows. Every
+    // lane of every camera ray over the picture must come back with the same bits whether
+    // its split lanes are traced as bundles or one by one, with the same rays of each kind:
+    // eight wavelengths, and the three RGB channels.
+    use prism::spectrum::SampledWavelengths;
+    let sc = load(Path::new("scenes/peers/glass.toml")).unwrap();
+    let (w, h) = (sc.settings.width as f64, sc.settings.height as f64);
+    let mut bundled = [0, 0];
+    for j in 0..24 {
+        for i in 0..32 {
+            let (x, y) = ((i as f64 + 0.5) / 32.0 * w, (j as f64 + 0.5) / 24.0 * h);
+            let u = ((i * 7 + j * 13) % 10) as f64 / 10.0 + 0.05;
+            let (a, b, n, ka, kb) = both_ways(&sc, x, y, &SampledWavelengths::<8>::stratified(8, u));
+            assert_eq!(a, b, "pixel ({x}, {y}), offset {u}");
+            assert_eq!(ka, kb, "rays of each kind at ({x}, {y})");
+            assert_eq!(n[1], 0, "the recorder traces no bundle");
+            bundled[0] += n[0];
+            let (a, b, n, ka, kb) = both_ways(&sc, x, y, &SampledWavelengths::<3>::rgb());
+            assert_eq!(a, b, "pixel ({x}, {y}), RGB");
+            assert_eq!(ka, kb, "RGB rays of each kind at ({x}, {y})");
+            bundled[1] += n[0];
+        }
+    }
+    // Most of these rays meet glass and split there: the bundles were used.
+    assert!(bundled[0] > 5000 && bundled[1] > 2000, "{bundled:?} rays in bundles");
+}

@@ -182,6 +182,9 @@ pub struct Stats {
     pub refracted: u64,
     /// Ray–object intersection tests.
     pub tests: u64,
+    /// Of the reflected and refracted rays, those traced in split bundles (the one-lane
+    /// rays of an exactly split packet, traced side by side: `integrator/whitted/split.rs`).
+    pub bundled: u64,
 }
 
 impl Stats {
@@ -192,6 +195,7 @@ impl Stats {
         self.reflected += o.reflected;
         self.refracted += o.refracted;
         self.tests += o.tests;
+        self.bundled += o.bundled;
     }
 
     /// All rays.

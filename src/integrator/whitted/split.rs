@@ -21,8 +21,8 @@ use super::{fresnel_refract, MediumStack, Whitted};
 use crate::integrator::ray_tree::{NodeId, RayKind, RayTreeSink};
 use crate::material::phong_factors;
 use crate::math::{fp, Ray, Vec3};
-use crate::scene::{SceneHit, SurfaceInteraction};
 use crate::optics::snell;
+use crate::scene::{SceneHit, SurfaceInteraction};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
 
 /// `x` if above 0, else 0: `SampledSpectrum::max_in` of one lane, which the one-lane
@@ -112,6 +112,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             RayKind::Refracted => self.stats.refracted += count,
             RayKind::Shadow => self.stats.shadow += count,
         }
+        self.stats.bundled += count;
         let scene = self.scene;
         let mut hits: [Option<SceneHit>; L] = [None; L];
         let mut pending = 0u64;
@@ -301,7 +302,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                 reflected |= 1 << i;
             }
             if let Some(dir) = dir_t {
-                if !(kt[i] <= 0.0) && pos(weight[i] * kt[i]) * share >= self.opts.min_weight {
+                if (kt[i] > 0.0 || kt[i].is_nan()) && pos(weight[i] * kt[i]) * share >= self.opts.min_weight {
                     rays_t[i] = Ray::new(s.spawn(n, dir), dir);
                     skips_t[i] = scene.skip_leaving(s.object, s.n, dir);
                     refracted |= 1 << i;
@@ -316,16 +317,8 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             }
         }
         if transparent {
-            let lt = self.trace_split(
-                &rays_t,
-                refracted,
-                wl,
-                RayKind::Refracted,
-                depth + 1,
-                weight * kt,
-                media_t,
-                &skips_t,
-            );
+            let lt =
+                self.trace_split(&rays_t, refracted, wl, RayKind::Refracted, depth + 1, weight * kt, media_t, &skips_t);
             for i in lanes(group) {
                 l[i] += kt[i] * lt[i];
             }
