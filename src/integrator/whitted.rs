@@ -333,6 +333,57 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         }
     }
 
+    /// The refracted rays of the lanes in `pending`, each lane with its own direction
+    /// (`dirs`), grouped by direction (within `split_tolerance`), their radiance merged
+    /// into `lt`. Out of line: the shading of a packet that does not split keeps a small
+    /// frame.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn refract_lanes<const L: usize>(
+        &mut self,
+        si: &SurfaceInteraction,
+        n: Vec3,
+        dirs: &[Option<Vec3>; L],
+        mut pending: u64,
+        wl: &SampledWavelengths<L>,
+        wt: SampledSpectrum<L>,
+        depth: u32,
+        media_t: MediumStack,
+        node: NodeId,
+        lt: &mut SampledSpectrum<L>,
+    ) {
+        // The lanes grouped by direction, in the order they are traced.
+        let mut groups = [(0u64, Vec3::ZERO); L];
+        let mut count = 0;
+        while pending != 0 {
+            let first = pending.trailing_zeros() as usize;
+            let dir = dirs[first].expect("lanes with k_t > 0 refract");
+            let mut group = 0u64;
+            for i in first..L {
+                if pending & (1 << i) != 0 {
+                    let di = dirs[i].expect("pending lanes refract");
+                    let same = di == dir
+                        || (self.opts.split_tolerance > 0.0 && di.angle_between(dir) <= self.opts.split_tolerance);
+                    if same {
+                        group |= 1 << i;
+                    }
+                }
+            }
+            pending &= !group;
+            groups[count] = (group, dir);
+            count += 1;
+        }
+        let groups = &groups[..count];
+        if !S::ENABLED && count > 1 && groups.iter().all(|g| g.0.count_ones() == 1) {
+            // Every lane on its own: the one-lane rays are traced together.
+            self.refract_split(si, n, groups, wl, wt, depth, media_t, lt);
+        } else {
+            for &(group, dir) in groups {
+                self.refract_group(si, n, dir, group, wl, wt, depth, media_t, node, lt);
+            }
+        }
+    }
+
     /// Local shading plus the reflected and refracted subtrees at `si`.
     #[allow(clippy::too_many_arguments)]
     fn shade<const L: usize>(
@@ -498,37 +549,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
                     self.refract_group(si, n, dir, pending, wl, wt, depth, media_t, node, &mut lt);
                 }
             } else {
-                // The lanes grouped by direction, in the order they are traced.
-                let mut groups = [(0u64, Vec3::ZERO); L];
-                let mut count = 0;
-                while pending != 0 {
-                    let first = pending.trailing_zeros() as usize;
-                    let dir = dirs[first].expect("lanes with k_t > 0 refract");
-                    let mut group = 0u64;
-                    for i in first..L {
-                        if pending & (1 << i) != 0 {
-                            let di = dirs[i].expect("pending lanes refract");
-                            let same = di == dir
-                                || (self.opts.split_tolerance > 0.0
-                                    && di.angle_between(dir) <= self.opts.split_tolerance);
-                            if same {
-                                group |= 1 << i;
-                            }
-                        }
-                    }
-                    pending &= !group;
-                    groups[count] = (group, dir);
-                    count += 1;
-                }
-                let groups = &groups[..count];
-                if !S::ENABLED && count > 1 && groups.iter().all(|g| g.0.count_ones() == 1) {
-                    // Every lane on its own: the one-lane rays are traced together.
-                    self.refract_split(si, n, groups, wl, wt, depth, media_t, &mut lt);
-                } else {
-                    for &(group, dir) in groups {
-                        self.refract_group(si, n, dir, group, wl, wt, depth, media_t, node, &mut lt);
-                    }
-                }
+                self.refract_lanes(si, n, &dirs, pending, wl, wt, depth, media_t, node, &mut lt);
             }
             l += kt * lt;
         }
