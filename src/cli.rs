@@ -117,7 +117,7 @@ pub struct RenderOverrides {
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=65_536))]
     pub height: Option<u32>,
     /// Maximum recursion depth (0: primary rays and shadow feelers only).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=10_000))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=crate::integrator::MAX_DEPTH as i64))]
     pub depth: Option<u32>,
     /// Random seed.
     #[arg(long)]
@@ -661,6 +661,25 @@ fn geometry_stats(sc: &Scene, load: std::time::Duration, flatten: Option<std::ti
 
 /// Trace one ray with a recorder: the same `Whitted::trace` the renderer runs.
 pub fn record_tree(sc: &Scene, ray: &Ray, wavelength: Option<f64>) -> (Recorder, Mode) {
+    let mode = render::resolve_mode(sc);
+    let n = sc.settings.wavelengths.clamp(1, 64);
+    // On a thread whose stack holds the deepest tree the scene asks for.
+    let lanes = match (wavelength, mode) {
+        (Some(_), _) => 1,
+        (None, Mode::Rgb) => 3,
+        (None, Mode::Spectral) => n,
+    };
+    let stack = crate::integrator::trace_stack_bytes(sc.settings.max_depth, lanes);
+    std::thread::scope(|s| {
+        match std::thread::Builder::new().stack_size(stack).spawn_scoped(s, || record_tree_here(sc, ray, wavelength)) {
+            Ok(h) => h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)),
+            Err(_) => record_tree_here(sc, ray, wavelength),
+        }
+    })
+}
+
+/// `record_tree` on the calling thread.
+fn record_tree_here(sc: &Scene, ray: &Ray, wavelength: Option<f64>) -> (Recorder, Mode) {
     fn go<const L: usize>(sc: &Scene, ray: &Ray, wl: SampledWavelengths<L>) -> Recorder {
         let mut t = Whitted::new(sc, Recorder::default());
         t.radiance(ray, &wl);

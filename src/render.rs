@@ -78,12 +78,16 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> RenderOutput {
             _ => render_lanes::<64>(scene, n, mode, opts),
         },
     };
-    match opts.threads {
-        Some(t) => match rayon::ThreadPoolBuilder::new().num_threads(t).build() {
-            Ok(pool) => pool.install(run),
-            Err(_) => run(),
-        },
-        None => run(),
+    // A pool of its own, whose threads' stacks hold the deepest tree the scene asks for
+    // (rayon's default threads have 2 MiB, a few thousand levels).
+    let lanes = if mode == Mode::Rgb { 3 } else { n };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads.unwrap_or(0))
+        .stack_size(crate::integrator::trace_stack_bytes(scene.settings.max_depth, lanes))
+        .build();
+    match pool {
+        Ok(pool) => pool.install(run),
+        Err(_) => run(),
     }
 }
 

@@ -166,6 +166,13 @@ fn bad_input_gives_one_line_and_no_output_file() {
     fails_with(&["render", bad.to_str().unwrap(), "-o", o], "bad.toml:6:10: object[0].radius: radius must be > 0");
     std::fs::write(&bad, "[camera]\neye = [0, 0, 5\n").unwrap();
     fails_with(&["render", bad.to_str().unwrap(), "-o", o], "bad.toml:2:");
+    // Deeper than the stack is sized for: refused, from the scene and from the flag.
+    std::fs::write(&bad, "[render]\nmax_depth = 10001\n[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\n").unwrap();
+    fails_with(
+        &["render", bad.to_str().unwrap(), "-o", o],
+        "bad.toml:2:13: render.max_depth: at most 10000 (got 10001)",
+    );
+    fails_with(&["render", "-o", o, "--depth", "10001"], "invalid value '10001' for '--depth");
     assert!(!out.exists(), "no partial output");
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "only bad.toml remains");
 }
@@ -550,4 +557,60 @@ fn tree_svg_of_the_prism_colours_the_split_packet_by_wavelength() {
     }
     assert!(bands.iter().all(|&b| b >= 2), "{bands:?}");
     assert!(s.contains("<text class=\"label\"") && s.contains(" nm</text>"));
+}
+
+/// Two facing mirrors with a tilted dispersive slab between them: a ray that meets the slab
+/// splits into one ray per lane, and each bounces between the mirrors, through the slab,
+/// until the depth runs out (the mirrors keep its whole weight).
+const MIRROR_CORRIDOR: &str = "[render]\nwidth = 4\nheight = 4\nspp = 1\nmax_depth = 10000\n\
+min_weight = 1e-300\nsplit_tolerance = 0.0\n[camera]\ntype = \"pinhole\"\neye = [0.0, 0.0, 0.0]\n\
+look_at = [1.0, 0.0, 0.0]\nup = [0.0, 0.0, 1.0]\nfov_deg = 1.0\n[[light]]\ntype = \"point\"\n\
+position = [0.0, 0.0, 0.5]\nintensity = 1.0\n[materials.mirror]\ndiffuse = 0.0\nreflect = 1.0\n\
+[materials.glass]\ntransmit = 1.0\nior = \"N-BK7\"\nfresnel = \"none\"\n[[object]]\nshape = \"plane\"\n\
+normal = [1.0, 0.0, 0.0]\noffset = 1.0\nmaterial = \"mirror\"\n[[object]]\nshape = \"plane\"\n\
+normal = [1.0, 0.0, 0.0]\noffset = -1.0\nmaterial = \"mirror\"\n[[object]]\nshape = \"box\"\n\
+min = [0.3, -5.0, -5.0]\nmax = [0.5, 5.0, 5.0]\nmaterial = \"glass\"\ntransform = [{ rotate = [0, 0, 1, 20] }]\n";
+
+#[test]
+fn the_deepest_tree_fits_the_stack() {
+    // At the deepest depth allowed, every ray of the corridor goes down 10 000 levels: in
+    // split bundles of 8, 64 and 3 lanes (RGB mode), and in the recorder's tree of one
+    // camera ray, lane by lane. Each finishes, with the rays it should have.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("corridor.toml");
+    std::fs::write(&scene, MIRROR_CORRIDOR).unwrap();
+    let (s, out) = (scene.to_str().unwrap(), dir.path().join("c.exr"));
+    for (mode, lanes) in [("spectral", "8"), ("spectral", "64"), ("rgb", "3")] {
+        let o = run_ok(&[
+            "render",
+            s,
+            "-o",
+            out.to_str().unwrap(),
+            "--mode",
+            mode,
+            "--wavelengths",
+            lanes,
+            "--stats",
+            "-q",
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        // 16 camera rays, each split into its lanes, each lane 10 000 levels deep.
+        let lanes: u64 = if mode == "rgb" { 3 } else { lanes.parse().unwrap() };
+        let total = 16 + 16 * lanes * 10_000;
+        assert!(err.contains(&format!("{total} total")), "{mode} {lanes}: {err}");
+    }
+    // The recorder's tree of one camera ray (on the calling thread it would overflow a
+    // main thread's 8 MiB: `record_tree` traces on a thread of its own). Its JSON is not
+    // written here: pretty-printed, a chain 10 000 deep is gigabytes of indentation.
+    let sc = prism::loader::load(&scene).unwrap();
+    let ray = sc.camera.ray(2.0, 2.0, 4, 4).unwrap();
+    for (mode, nodes) in
+        [(prism::scene::RenderMode::Rgb, 1 + 3 * 10_000), (prism::scene::RenderMode::Spectral, 1 + 8 * 10_000)]
+    {
+        let mut sc = sc.clone();
+        sc.settings.mode = mode;
+        let (rec, _) = prism::cli::record_tree(&sc, &ray, None);
+        assert_eq!(rec.nodes.len(), nodes, "{mode:?}");
+        assert_eq!(rec.nodes.iter().map(|n| n.depth).max(), Some(10_000));
+    }
 }

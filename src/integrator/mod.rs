@@ -3,4 +3,4 @@ pub mod ray_tree;
 pub mod whitted;
 
 pub use ray_tree::{NoTree, RayKind, RayTreeSink, Recorder};
-pub use whitted::{MediumStack, Whitted, WhittedOptions};
+pub use whitted::{trace_stack_bytes, MediumStack, Whitted, WhittedOptions, MAX_DEPTH};

@@ -65,6 +65,24 @@ impl MediumStack {
     }
 }
 
+/// Deepest recursion a scene or `--depth` may ask for. Far past any picture's need (every
+/// bounce multiplies a ray's weight by a reflectance, and `min_weight` cuts it), it bounds
+/// the stack a trace needs (`trace_stack_bytes`).
+pub const MAX_DEPTH: u32 = 10_000;
+
+/// Stack bytes a thread needs to trace to depth `max_depth` with packets of `lanes` lanes:
+/// a margin for the render loop and the first frames, and per level of the recursion a
+/// bound on its frames (`trace`, `shade` and, after an exact split, the bundle's
+/// `trace_split` and `shade_split`, whose arrays hold a ray and a surface record per lane).
+/// Measured, with room to spare: the deepest frames of a render at `MAX_DEPTH` (mirrors
+/// facing across a dispersive slab, so that bundles recurse) fit for 3, 8 and 64 lanes.
+pub fn trace_stack_bytes(max_depth: u32, lanes: usize) -> usize {
+    const MARGIN: usize = 8 << 20;
+    const PER_LEVEL: usize = 4 << 10;
+    const PER_LEVEL_LANE: usize = 1 << 10;
+    MARGIN + (max_depth as usize + 2) * (PER_LEVEL + lanes * PER_LEVEL_LANE)
+}
+
 /// Settings of the integrator.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WhittedOptions {

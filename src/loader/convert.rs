@@ -235,6 +235,10 @@ fn settings(r: &RenderSection, ctx: &Ctx) -> R<RenderSettings> {
     if !(min_weight.is_finite() && (0.0..1.0).contains(&min_weight)) {
         return err(&kp!["render", "min_weight"], format!("must be in [0, 1) (got {min_weight})"));
     }
+    let max_depth = r.max_depth.unwrap_or(d.max_depth);
+    if max_depth > crate::integrator::MAX_DEPTH {
+        return err(&kp!["render", "max_depth"], format!("at most {} (got {max_depth})", crate::integrator::MAX_DEPTH));
+    }
     let split_tolerance = r.split_tolerance.unwrap_or(d.split_tolerance);
     if !(split_tolerance.is_finite() && split_tolerance >= 0.0) {
         return err(&kp!["render", "split_tolerance"], "must be >= 0 radians");
@@ -249,7 +253,7 @@ fn settings(r: &RenderSection, ctx: &Ctx) -> R<RenderSettings> {
             Some(ModeName::Auto) => RenderMode::Auto,
         },
         wavelengths,
-        max_depth: r.max_depth.unwrap_or(d.max_depth),
+        max_depth,
         min_weight,
         background: match &r.background {
             None => d.background,
