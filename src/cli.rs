@@ -661,13 +661,10 @@ fn geometry_stats(sc: &Scene, load: std::time::Duration, flatten: Option<std::ti
 
 /// Trace one ray with a recorder: the same `Whitted::trace` the renderer runs.
 pub fn record_tree(sc: &Scene, ray: &Ray, wavelength: Option<f64>) -> (Recorder, Mode) {
-    let mode = render::resolve_mode(sc);
-    let n = sc.settings.wavelengths.clamp(1, 64);
     // On a thread whose stack holds the deepest tree the scene asks for.
-    let lanes = match (wavelength, mode) {
-        (Some(_), _) => 1,
-        (None, Mode::Rgb) => 3,
-        (None, Mode::Spectral) => n,
+    let lanes = match wavelength {
+        Some(_) => 1,
+        None => render::packet_width(render::resolve_mode(sc), sc.settings.wavelengths),
     };
     let stack = crate::integrator::trace_stack_bytes(sc.settings.max_depth, lanes);
     std::thread::scope(|s| {

@@ -62,6 +62,16 @@ pub fn resolve_mode(scene: &Scene) -> Mode {
     }
 }
 
+/// The width of the packets a render in `mode` with `n` wavelengths traces: 3 in RGB
+/// mode, else `n` (at most 64) rounded up to the next compiled width (1, 2, 4, 8, 16, 32
+/// or 64), which the wavelengths beyond `n` pad.
+pub fn packet_width(mode: Mode, n: usize) -> usize {
+    match mode {
+        Mode::Rgb => 3,
+        Mode::Spectral => n.clamp(1, 64).next_power_of_two(),
+    }
+}
+
 /// Render the scene.
 pub fn render(scene: &Scene, opts: &RenderOptions) -> RenderOutput {
     let mode = resolve_mode(scene);
@@ -80,7 +90,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> RenderOutput {
     };
     // A pool of its own, whose threads' stacks hold the deepest tree the scene asks for
     // (rayon's default threads have 2 MiB, a few thousand levels).
-    let lanes = if mode == Mode::Rgb { 3 } else { n };
+    let lanes = packet_width(mode, n);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads.unwrap_or(0))
         .stack_size(crate::integrator::trace_stack_bytes(scene.settings.max_depth, lanes))
@@ -250,6 +260,26 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `packet_width` names the width `render`'s dispatch compiles for every count of
+    /// wavelengths (the stack of the render's threads is sized by it).
+    #[test]
+    fn packet_width_is_the_dispatched_width() {
+        let dispatched = |n: usize| match n {
+            1 => 1,
+            2 => 2,
+            3 | 4 => 4,
+            5..=8 => 8,
+            9..=16 => 16,
+            17..=32 => 32,
+            _ => 64,
+        };
+        for n in 1..=64 {
+            assert_eq!(packet_width(Mode::Spectral, n), dispatched(n), "{n} wavelengths");
+        }
+        assert_eq!(packet_width(Mode::Spectral, 200), 64);
+        assert_eq!(packet_width(Mode::Rgb, 8), 3);
+    }
 
     /// Every pixel of a one-sample RGB render is the radiance of the camera ray through
     /// its centre: the tiles' blocks land where they belong, partial tiles at the right

@@ -216,12 +216,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         parent: Option<NodeId>,
         skip: u32,
     ) -> SampledSpectrum<L> {
-        match kind {
-            RayKind::Primary => self.stats.primary += 1,
-            RayKind::Reflected => self.stats.reflected += 1,
-            RayKind::Refracted => self.stats.refracted += 1,
-            RayKind::Shadow => self.stats.shadow += 1,
-        }
+        self.count_rays(kind, 1);
         let node = self.sink.open(parent, kind, depth, ray, wl, &weight);
         let scene = self.scene;
         let Some(sh) = scene.intersect_from(ray, f64::INFINITY, media.top(), skip, &mut self.stats) else {
@@ -243,6 +238,43 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         let l = l.map(fp::sanitize);
         self.sink.close(node, wl, &l);
         l
+    }
+
+    /// Counts `n` rays of `kind`.
+    #[inline(always)]
+    fn count_rays(&mut self, kind: RayKind, n: u64) {
+        match kind {
+            RayKind::Primary => self.stats.primary += n,
+            RayKind::Reflected => self.stats.reflected += n,
+            RayKind::Refracted => self.stats.refracted += n,
+            RayKind::Shadow => self.stats.shadow += n,
+        }
+    }
+
+    /// What reaches the end of the shadow feeler to light `light`: `shadow_transmittance`
+    /// when feelers pass through transparent objects, else 1 or 0 by the any-hit search
+    /// (with the light's shadow cache).
+    #[inline(always)]
+    fn feeler_transmittance<const L: usize>(
+        &mut self,
+        feeler: &Ray,
+        distance: f64,
+        wl: &SampledWavelengths<L>,
+        media: MediumStack,
+        light: usize,
+        skip: u32,
+    ) -> SampledSpectrum<L> {
+        if self.opts.transparent_shadows {
+            return self.shadow_transmittance(feeler, distance, wl, media, light, skip);
+        }
+        // Lights past the cache's size search with an empty hint of their own.
+        let mut none = u32::MAX;
+        let hint = self.shadow_cache.get_mut(light).unwrap_or(&mut none);
+        if self.scene.occluded_hinted(feeler, distance, hint, skip, &mut self.stats) {
+            SampledSpectrum::zero()
+        } else {
+            SampledSpectrum::splat(1.0)
+        }
     }
 
     /// What reaches the end of a shadow feeler: straight through transparent objects (not
@@ -466,18 +498,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
                 // The feeler cannot meet the surface it leaves when that is flat, or a
                 // convex solid it leaves outwards.
                 let skip = scene.skip_leaving(si.object, si.n, ls.to_light);
-                let transmittance = if self.opts.transparent_shadows {
-                    self.shadow_transmittance(&feeler, ls.distance, wl, media, li, skip)
-                } else {
-                    // Lights past the cache's size search with an empty hint of their own.
-                    let mut none = u32::MAX;
-                    let hint = self.shadow_cache.get_mut(li).unwrap_or(&mut none);
-                    if scene.occluded_hinted(&feeler, ls.distance, hint, skip, &mut self.stats) {
-                        SampledSpectrum::zero()
-                    } else {
-                        SampledSpectrum::splat(1.0)
-                    }
-                };
+                let transmittance = self.feeler_transmittance(&feeler, ls.distance, wl, media, li, skip);
                 let blocked = transmittance.max_in(wl.mask) <= 0.0;
                 self.sink.shadow(sid, li, ls.distance, blocked);
                 let mut contrib = SampledSpectrum::zero();

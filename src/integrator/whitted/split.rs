@@ -106,22 +106,18 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             return out;
         }
         let count = u64::from(bundle.count_ones());
-        match kind {
-            RayKind::Primary => self.stats.primary += count,
-            RayKind::Reflected => self.stats.reflected += count,
-            RayKind::Refracted => self.stats.refracted += count,
-            RayKind::Shadow => self.stats.shadow += count,
-        }
+        self.count_rays(kind, count);
         self.stats.bundled += count;
         let scene = self.scene;
         let mut hits: [Option<SceneHit>; L] = [None; L];
         let mut pending = 0u64;
+        let mut background = None;
         for i in lanes(bundle) {
             hits[i] = scene.intersect_from(&rays[i], f64::INFINITY, media.top(), skips[i], &mut self.stats);
             if hits[i].is_some() {
                 pending |= 1 << i;
             } else {
-                out[i] = scene.settings.background.sample(wl)[i];
+                out[i] = background.get_or_insert_with(|| scene.settings.background.sample(wl))[i];
             }
         }
         // The medium's absorption, per lane, if the bundle travels in an absorbing one.
@@ -245,17 +241,8 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                     let feeler = Ray::new(s.spawn(nv[i], ls.to_light), ls.to_light);
                     self.stats.shadow += 1;
                     let skip = scene.skip_leaving(s.object, s.n, ls.to_light);
-                    let transmittance = if self.opts.transparent_shadows {
-                        self.shadow_transmittance(&feeler, ls.distance, &wl.lane(i), media, li, skip)[0]
-                    } else {
-                        let mut none = u32::MAX;
-                        let hint = self.shadow_cache.get_mut(li).unwrap_or(&mut none);
-                        if scene.occluded_hinted(&feeler, ls.distance, hint, skip, &mut self.stats) {
-                            0.0
-                        } else {
-                            1.0
-                        }
-                    };
+                    let transmittance =
+                        self.feeler_transmittance(&feeler, ls.distance, &wl.lane(i), media, li, skip)[0];
                     if pos(transmittance) > 0.0 {
                         l[i] += unblocked * transmittance;
                     }
