@@ -467,10 +467,15 @@ pub fn run(cli: Cli) -> Result<()> {
                 let view = view.unwrap_or(ViewArg::Camera).into();
                 return crate::treeplot::write(&output, &sc, &rec, mode, view);
             }
-            let json = tree_json(&sc, &rec, mode, pixel, &scene);
-            let text = serde_json::to_string_pretty(&json)
-                .map_err(|e| Error::Write { path: output.clone(), msg: e.to_string() })?;
-            write_atomic(&output, text.as_bytes())
+            // Built, written and dropped on a stack that holds the tree's depth: the
+            // document nests as deep as the tree, and so do the calls that make, print and
+            // free it.
+            let lanes = if wavelength.is_some() { 1 } else { render::packet_width(mode, sc.settings.wavelengths) };
+            let text = on_trace_stack(sc.settings.max_depth, lanes, || {
+                tree_json_text(&tree_json(&sc, &rec, mode, pixel, &scene))
+            })
+            .map_err(|e| Error::Write { path: output.clone(), msg: e.to_string() })?;
+            write_atomic(&output, &text)
         }
         Command::Fresnel { n1, n2, step, output } => {
             if let Some(o) = &output {
@@ -666,13 +671,113 @@ pub fn record_tree(sc: &Scene, ray: &Ray, wavelength: Option<f64>) -> (Recorder,
         Some(_) => 1,
         None => render::packet_width(render::resolve_mode(sc), sc.settings.wavelengths),
     };
-    let stack = crate::integrator::trace_stack_bytes(sc.settings.max_depth, lanes);
-    std::thread::scope(|s| {
-        match std::thread::Builder::new().stack_size(stack).spawn_scoped(s, || record_tree_here(sc, ray, wavelength)) {
-            Ok(h) => h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)),
-            Err(_) => record_tree_here(sc, ray, wavelength),
-        }
+    on_trace_stack(sc.settings.max_depth, lanes, || record_tree_here(sc, ray, wavelength))
+}
+
+/// `f` run on a thread whose stack is `trace_stack_bytes(max_depth, lanes)` (on the
+/// calling thread if no thread can be made), for work that recurses once or a few times
+/// per level of a ray tree.
+fn on_trace_stack<R: Send>(max_depth: u32, lanes: usize, f: impl FnOnce() -> R + Send) -> R {
+    let stack = crate::integrator::trace_stack_bytes(max_depth, lanes);
+    let f = std::sync::Mutex::new(Some(f));
+    let run = || (f.lock().unwrap_or_else(|e| e.into_inner()).take().expect("run once"))();
+    std::thread::scope(|s| match std::thread::Builder::new().stack_size(stack).spawn_scoped(s, run) {
+        Ok(h) => h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)),
+        Err(_) => run(),
     })
+}
+
+/// Nesting levels of a tree's JSON printed one value to a line and indented (a node at
+/// depth k opens level 2k + 2, so nodes to depth 14 are); deeper levels are printed
+/// compactly. Indenting every level made a chain of n levels O(n²) bytes: at depth 2000,
+/// 1 GB in 12 s (of which 6001 nodes).
+pub const TREE_JSON_INDENTED_LEVELS: usize = 31;
+
+/// `json` as text: serde_json's pretty layout (two spaces a level) for the first
+/// `TREE_JSON_INDENTED_LEVELS` levels of nesting, compact below them, so the size is
+/// linear in the nodes whatever the depth.
+pub fn tree_json_text(json: &serde_json::Value) -> std::io::Result<Vec<u8>> {
+    use serde::Serialize;
+    let mut out = Vec::new();
+    let mut ser = serde_json::Serializer::with_formatter(&mut out, TreeFormatter { level: 0, has_value: false });
+    json.serialize(&mut ser).map_err(std::io::Error::other)?;
+    out.push(b'\n');
+    Ok(out)
+}
+
+/// serde_json's `PrettyFormatter` (its code, two-space indent) that stops breaking lines
+/// and indenting below `TREE_JSON_INDENTED_LEVELS` levels of nesting.
+struct TreeFormatter {
+    /// Nesting level: arrays and objects open and not yet closed.
+    level: usize,
+    /// Whether the innermost open array or object has a value yet.
+    has_value: bool,
+}
+
+impl TreeFormatter {
+    /// A line break and the indent of the current level, if it is indented.
+    fn newline<W: ?Sized + std::io::Write>(&self, w: &mut W, level: usize) -> std::io::Result<()> {
+        if self.level <= TREE_JSON_INDENTED_LEVELS {
+            w.write_all(b"\n")?;
+            for _ in 0..level {
+                w.write_all(b"  ")?;
+            }
+        }
+        Ok(())
+    }
+
+    fn open<W: ?Sized + std::io::Write>(&mut self, w: &mut W, c: &[u8]) -> std::io::Result<()> {
+        self.level += 1;
+        self.has_value = false;
+        w.write_all(c)
+    }
+
+    fn close<W: ?Sized + std::io::Write>(&mut self, w: &mut W, c: &[u8]) -> std::io::Result<()> {
+        if self.has_value {
+            self.newline(w, self.level - 1)?;
+        }
+        self.level -= 1;
+        w.write_all(c)
+    }
+
+    fn item<W: ?Sized + std::io::Write>(&mut self, w: &mut W, first: bool) -> std::io::Result<()> {
+        if !first {
+            w.write_all(b",")?;
+        }
+        self.newline(w, self.level)
+    }
+}
+
+impl serde_json::ser::Formatter for TreeFormatter {
+    fn begin_array<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.open(w, b"[")
+    }
+    fn end_array<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.close(w, b"]")
+    }
+    fn begin_array_value<W: ?Sized + std::io::Write>(&mut self, w: &mut W, first: bool) -> std::io::Result<()> {
+        self.item(w, first)
+    }
+    fn end_array_value<W: ?Sized + std::io::Write>(&mut self, _: &mut W) -> std::io::Result<()> {
+        self.has_value = true;
+        Ok(())
+    }
+    fn begin_object<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.open(w, b"{")
+    }
+    fn end_object<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.close(w, b"}")
+    }
+    fn begin_object_key<W: ?Sized + std::io::Write>(&mut self, w: &mut W, first: bool) -> std::io::Result<()> {
+        self.item(w, first)
+    }
+    fn begin_object_value<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        w.write_all(if self.level <= TREE_JSON_INDENTED_LEVELS { b": " } else { b":" })
+    }
+    fn end_object_value<W: ?Sized + std::io::Write>(&mut self, _: &mut W) -> std::io::Result<()> {
+        self.has_value = true;
+        Ok(())
+    }
 }
 
 /// `record_tree` on the calling thread.
@@ -730,8 +835,10 @@ fn node_json(sc: &Scene, rec: &Recorder, i: u32) -> serde_json::Value {
         "hit": hit,
         "occluded": n.shadow.map(|s| s.2),
         "radiance": n.radiance,
-        "children": n.children.iter().map(|&c| node_json(sc, rec, c)).collect::<Vec<_>>(),
     });
+    // Moved in, not through `json!`, which would copy each subtree into its parent
+    // (`to_value`): a copy per level, O(n²) for a chain.
+    o["children"] = serde_json::Value::Array(n.children.iter().map(|&c| node_json(sc, rec, c)).collect());
     if let Some((light, dist, _)) = n.shadow {
         o["light"] = serde_json::json!(light);
         o["light_distance"] =
@@ -742,11 +849,50 @@ fn node_json(sc: &Scene, rec: &Recorder, i: u32) -> serde_json::Value {
 
 /// The JSON document of a recorded tree.
 pub fn tree_json(sc: &Scene, rec: &Recorder, mode: Mode, pixel: Option<(u32, u32)>, scene: &Path) -> serde_json::Value {
-    serde_json::json!({
+    let mut doc = serde_json::json!({
         "scene": scene.display().to_string(),
         "mode": if mode == Mode::Rgb { "rgb" } else { "spectral" },
         "pixel": pixel.map(|(x, y)| vec![x, y]),
         "nodes": rec.nodes.len(),
-        "root": node_json(sc, rec, rec.roots[0]),
-    })
+        "root": serde_json::Value::Null,
+    });
+    doc["root"] = node_json(sc, rec, rec.roots[0]);
+    doc
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A chain `levels` objects deep, each `{"k": [1.5, -2], "name": "n", "children": [...]}`.
+    fn chain(levels: usize) -> serde_json::Value {
+        let mut v = serde_json::json!({"k": [1.5, -2], "name": "n", "children": []});
+        for _ in 1..levels {
+            let mut up = serde_json::json!({"k": [1.5, -2], "name": "n"});
+            up["children"] = serde_json::Value::Array(vec![v]);
+            v = up;
+        }
+        v
+    }
+
+    #[test]
+    fn tree_json_is_pretty_where_shallow_and_compact_where_deep() {
+        // Within the indented levels, serde_json's own pretty text (and a line break).
+        let shallow = chain(TREE_JSON_INDENTED_LEVELS / 2);
+        let text = tree_json_text(&shallow).unwrap();
+        assert_eq!(text, format!("{}\n", serde_json::to_string_pretty(&shallow).unwrap()).into_bytes());
+        // Deeper: the same document (it parses back equal; 60 levels nest 120 deep, under
+        // serde_json's limit of 128), no line indented past the last indented level, and
+        // each level past it printed compactly, with no space.
+        let deep = chain(60);
+        let text = String::from_utf8(tree_json_text(&deep).unwrap()).unwrap();
+        assert_eq!(serde_json::from_str::<serde_json::Value>(&text).unwrap(), deep);
+        let widest = text.lines().map(|l| l.len() - l.trim_start().len()).max().unwrap();
+        assert_eq!(widest, 2 * TREE_JSON_INDENTED_LEVELS);
+        let compact = r#"{"children":[],"k":[1.5,-2],"name":"n"}"#;
+        assert!(text.contains(compact), "{text}");
+        let per_level = r#"{"children":[{"#;
+        let (bytes, deeper) = (text.len(), tree_json_text(&chain(61)).unwrap().len());
+        assert_eq!(deeper - bytes, per_level.len() + r#"],"k":[1.5,-2],"name":"n"}"#.len() - 1);
+    }
 }

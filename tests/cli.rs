@@ -600,8 +600,7 @@ fn the_deepest_tree_fits_the_stack() {
         assert!(err.contains(&format!("{total} total")), "{mode} {lanes}: {err}");
     }
     // The recorder's tree of one camera ray (on the calling thread it would overflow a
-    // main thread's 8 MiB: `record_tree` traces on a thread of its own). Its JSON is not
-    // written here: pretty-printed, a chain 10 000 deep is gigabytes of indentation.
+    // main thread's 8 MiB: `record_tree` traces on a thread of its own).
     let sc = prism::loader::load(&scene).unwrap();
     let ray = sc.camera.ray(2.0, 2.0, 4, 4).unwrap();
     for (mode, nodes) in
@@ -613,4 +612,13 @@ fn the_deepest_tree_fits_the_stack() {
         assert_eq!(rec.nodes.len(), nodes, "{mode:?}");
         assert_eq!(rec.nodes.iter().map(|n| n.depth).max(), Some(10_000));
     }
+    // And `prism tree` writes it: a document nesting 20 000 deep, made, printed and freed
+    // on a stack that holds it, its size linear in the nodes (indented to every level, a
+    // chain 2000 deep took 1 GB, and each parent copied its subtree). 12.8 MB here.
+    let json = dir.path().join("c.json");
+    run_ok(&["tree", s, "--pixel", "2,2", "--mode", "rgb", "-o", json.to_str().unwrap()]);
+    let text = std::fs::read_to_string(&json).unwrap();
+    assert_eq!(text.matches("\"kind\":").count(), 1 + 3 * 10_000);
+    assert!(text.contains("\"depth\":10000,") && text.starts_with("{\n  \"mode\": \"rgb\",\n"));
+    assert!(text.len() < 500 * (1 + 3 * 10_000), "{} bytes", text.len());
 }
