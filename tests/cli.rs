@@ -622,3 +622,23 @@ fn the_deepest_tree_fits_the_stack() {
     assert!(text.contains("\"depth\":10000,") && text.starts_with("{\n  \"mode\": \"rgb\",\n"));
     assert!(text.len() < 500 * (1 + 3 * 10_000), "{} bytes", text.len());
 }
+
+#[test]
+fn a_zero_cut_traces_no_branch_of_zero_weight() {
+    // `min_weight = 0` keeps every branch that carries weight. In the corridor the glass
+    // has no Fresnel term, so its reflections weigh 0: traced, they doubled the rays at
+    // each of the slab's faces (at 12 levels, 16 288 rays in RGB mode and 43 088 in spectral
+    // mode); cut, every lane goes down its one path, as with the smallest positive cut.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("corridor.toml");
+    let text = MIRROR_CORRIDOR.replace("max_depth = 10000\nmin_weight = 1e-300", "max_depth = 12\nmin_weight = 0.0");
+    assert_ne!(text, MIRROR_CORRIDOR);
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.path().join("c.exr");
+    for (mode, lanes) in [("spectral", 8u64), ("rgb", 3)] {
+        let o =
+            run_ok(&["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--mode", mode, "--stats", "-q"]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(&format!(" {} total", 16 + 16 * lanes * 12)), "{mode}: {err}");
+    }
+}

@@ -240,6 +240,17 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         l
     }
 
+    /// Whether a branch whose share of the sample weighs `w` is traced: `w` at least
+    /// `min_weight`, and above zero, so that `min_weight = 0` traces every branch that can
+    /// add light and none that cannot (a ray of weight 0, a reflection at glass without a
+    /// Fresnel term, would add 0·L; between two such surfaces they doubled at every
+    /// level). For any `min_weight` above 0 the test against 0 changes nothing (`w` is never
+    /// NaN: `max_in` counts a NaN lane as 0).
+    #[inline(always)]
+    fn keeps(&self, w: f64) -> bool {
+        w > 0.0 && w >= self.opts.min_weight
+    }
+
     /// Counts `n` rays of `kind`.
     #[inline(always)]
     fn count_rays(&mut self, kind: RayKind, n: u64) {
@@ -364,7 +375,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         node: NodeId,
         lt: &mut SampledSpectrum<L>,
     ) {
-        if wt.max_in(group) * wl.share(group) < self.opts.min_weight {
+        if !self.keeps(wt.max_in(group) * wl.share(group)) {
             return;
         }
         let ray_t = Ray::new(si.spawn(n, dir), dir);
@@ -565,7 +576,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         // Branches are pruned by their contribution to the pixel: a packet that split at a
         // dispersive interface carries only its lanes' share of the sample.
         let wr = weight * kr;
-        if wr.max_in(wl.mask) * wl.share(wl.mask) >= self.opts.min_weight {
+        if self.keeps(wr.max_in(wl.mask) * wl.share(wl.mask)) {
             let r = snell::reflect(d, n);
             let ray_r = Ray::new(si.spawn(n, r), r);
             let skip = scene.skip_leaving(si.object, si.n, r);

@@ -69,7 +69,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         let mut bundle = 0u64;
         for &(group, dir) in groups {
             // `refract_group`'s cut, for one lane.
-            if wt.max_in(group) * wl.share(group) < self.opts.min_weight {
+            if !self.keeps(wt.max_in(group) * wl.share(group)) {
                 continue;
             }
             let i = group.trailing_zeros() as usize;
@@ -282,14 +282,14 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                 kt[i] = rt[i] * pass;
                 dir_t = t;
             }
-            if pos(weight[i] * kr[i]) * share >= self.opts.min_weight {
+            if self.keeps(pos(weight[i] * kr[i]) * share) {
                 let r = snell::reflect(d, n);
                 rays_r[i] = Ray::new(s.spawn(n, r), r);
                 skips_r[i] = scene.skip_leaving(s.object, s.n, r);
                 reflected |= 1 << i;
             }
             if let Some(dir) = dir_t {
-                if (kt[i] > 0.0 || kt[i].is_nan()) && pos(weight[i] * kt[i]) * share >= self.opts.min_weight {
+                if (kt[i] > 0.0 || kt[i].is_nan()) && self.keeps(pos(weight[i] * kt[i]) * share) {
                     rays_t[i] = Ray::new(s.spawn(n, dir), dir);
                     skips_t[i] = scene.skip_leaving(s.object, s.n, dir);
                     refracted |= 1 << i;
