@@ -134,8 +134,18 @@ pub struct RenderOverrides {
 }
 
 impl RenderOverrides {
-    /// Apply to a scene.
-    pub fn apply(&self, scene: &mut Scene) {
+    /// Apply to a scene. Errors: `--width`/`--height` making an image of more than
+    /// `film::MAX_PIXELS` pixels (the bound a scene file's size is held to).
+    pub fn apply(&self, scene: &mut Scene) -> Result<()> {
+        let (w, h) = (self.width.unwrap_or(scene.settings.width), self.height.unwrap_or(scene.settings.height));
+        if (self.width.is_some() || self.height.is_some()) && u64::from(w) * u64::from(h) > crate::film::MAX_PIXELS {
+            let flags = match (self.width, self.height) {
+                (Some(_), Some(_)) => "--width/--height",
+                (Some(_), None) => "--width",
+                _ => "--height",
+            };
+            return Err(Error::Usage(format!("{flags}: image too large ({w}x{h}: width·height above 2^28 pixels)")));
+        }
         let s = &mut scene.settings;
         if let Some(m) = self.mode {
             s.mode = m.into();
@@ -174,6 +184,7 @@ impl RenderOverrides {
         if let Some(v) = self.split_tolerance {
             s.split_tolerance = v;
         }
+        Ok(())
     }
 }
 
@@ -404,7 +415,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 sc.flatten();
                 t.elapsed()
             });
-            overrides.apply(&mut sc);
+            overrides.apply(&mut sc)?;
             let progress = !quiet && std::io::stderr().is_terminal();
             let out = render::render(&sc, &RenderOptions { threads: threads.map(|t| t as usize), progress });
             out.image.write(&output)?;
@@ -439,7 +450,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 return Err(Error::Usage("--view: only pictures (-o with .svg or .png) have a view".into()));
             }
             let mut sc = load_scene(Some(&scene))?;
-            overrides.apply(&mut sc);
+            overrides.apply(&mut sc)?;
             let s = &sc.settings;
             let ray = match (ray, pixel) {
                 (Some(r), _) => r,
@@ -559,7 +570,7 @@ pub fn run(cli: Cli) -> Result<()> {
         }
         Command::Check { scene, overrides } => {
             let mut sc = load_scene(Some(&scene))?;
-            overrides.apply(&mut sc);
+            overrides.apply(&mut sc)?;
             print!("{}", crate::check::plan(&sc));
             Ok(())
         }

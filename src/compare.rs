@@ -111,6 +111,15 @@ pub fn read_image(path: &Path) -> Result<Image> {
     let fail = |msg: String| Error::Usage(format!("{}: {msg}", path.display()));
     match Format::from_path(path) {
         Some(Format::Exr) => {
+            // The size from the header first: the pixels are allocated before they are read.
+            let meta = exr::meta::MetaData::read_from_file(path, false)
+                .map_err(|e| fail(format!("not a readable EXR ({e})")))?;
+            if let Some(h) = meta.headers.first() {
+                let (w, h) = (h.layer_size.width() as u64, h.layer_size.height() as u64);
+                if w * h > crate::film::MAX_PIXELS {
+                    return Err(fail(format!("image too large ({w}x{h}: width·height above 2^28 pixels)")));
+                }
+            }
             let img = exr::prelude::read_first_rgba_layer_from_file(
                 path,
                 |res, _| (res.width(), vec![[0.0f32; 3]; res.width() * res.height()]),
@@ -190,6 +199,10 @@ const HEAT_LEGEND_W: u32 = 130;
 /// Height of the title band (pixels).
 const HEAT_TITLE_H: u32 = 34;
 
+/// Widest and tallest image the heat map draws (pixels): its buffer is 3 bytes a pixel,
+/// at most 3.2 GB.
+const HEAT_MAX_SIDE: u32 = 32_768;
+
 /// Draw the per-pixel ΔE00 as a PNG heat map with a colour bar and its legend.
 pub fn heat_map_png(c: &Comparison) -> std::result::Result<Vec<u8>, String> {
     use plotters::prelude::*;
@@ -198,15 +211,21 @@ pub fn heat_map_png(c: &Comparison) -> std::result::Result<Vec<u8>, String> {
     let top = HEAT_SCALES.iter().copied().find(|s| *s >= c.metrics.max_de).unwrap_or(HEAT_SCALES[8]);
     let k = HEAT_MIN_SIDE.div_ceil(c.width.max(c.height).max(1)).max(1);
     let (iw, ih) = (c.width * k, c.height * k);
+    if iw > HEAT_MAX_SIDE || ih > HEAT_MAX_SIDE {
+        return Err(format!(
+            "heat map: a {}x{} image is too large to draw (at most {HEAT_MAX_SIDE} pixels a side)",
+            c.width, c.height
+        ));
+    }
     let w = iw + HEAT_LEGEND_W + 20;
     let h = ih.max(240) + HEAT_TITLE_H + 10;
-    let mut buf = vec![255u8; (w * h * 3) as usize];
+    let mut buf = vec![255u8; w as usize * h as usize * 3];
     let (ox, oy) = (10u32, HEAT_TITLE_H);
-    for y in 0..ih {
-        for x in 0..iw {
-            let d = c.delta_e[((y / k) * c.width + x / k) as usize];
+    for y in 0..ih as usize {
+        for x in 0..iw as usize {
+            let d = c.delta_e[(y / k as usize) * c.width as usize + x / k as usize];
             let col = heat_color(d / top);
-            let o = (((oy + y) * w + ox + x) * 3) as usize;
+            let o = ((oy as usize + y) * w as usize + ox as usize + x) * 3;
             buf[o..o + 3].copy_from_slice(&col);
         }
     }
@@ -264,6 +283,34 @@ mod tests {
 
     fn flat(w: u32, h: u32, p: [f32; 3]) -> Image {
         Image { width: w, height: h, pixels: vec![p; (w * h) as usize] }
+    }
+
+    #[test]
+    fn an_exr_too_large_to_hold_is_refused_from_its_header() {
+        // A 1×1 EXR whose header is edited to claim 20000×20000 pixels (4·10^8, above
+        // 2^28): one error line from the header, before 4.8 GB of pixels are allocated.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("huge.exr");
+        flat(1, 1, [0.5; 3]).write(&path).unwrap();
+        let mut bytes = std::fs::read(&path).unwrap();
+        let key = b"dataWindow\0box2i\0";
+        let at = bytes.windows(key.len()).position(|w| w == key).unwrap() + key.len() + 4;
+        for (k, v) in [(8, 19_999i32), (12, 19_999)] {
+            bytes[at + k..at + k + 4].copy_from_slice(&v.to_le_bytes());
+        }
+        std::fs::write(&path, bytes).unwrap();
+        let msg = read_image(&path).err().unwrap().to_string();
+        assert!(msg.ends_with("huge.exr: image too large (20000x20000: width·height above 2^28 pixels)"), "{msg}");
+    }
+
+    #[test]
+    fn a_heat_map_wider_than_it_can_draw_is_refused() {
+        let a = flat(HEAT_MAX_SIDE + 1, 1, [0.5; 3]);
+        let c = compare(&a, &a).unwrap();
+        let msg = heat_map_png(&c).err().unwrap();
+        assert_eq!(msg, "heat map: a 32769x1 image is too large to draw (at most 32768 pixels a side)");
+        assert!(heat_map_png(&compare(&flat(HEAT_MAX_SIDE, 1, [0.5; 3]), &flat(HEAT_MAX_SIDE, 1, [0.5; 3])).unwrap())
+            .is_ok());
     }
 
     #[test]

@@ -173,6 +173,22 @@ fn bad_input_gives_one_line_and_no_output_file() {
         "bad.toml:2:13: render.max_depth: at most 10000 (got 10001)",
     );
     fails_with(&["render", "-o", o, "--depth", "10001"], "invalid value '10001' for '--depth");
+    // Larger than a scene may ask for (each side alone is allowed): refused before a
+    // buffer is made (65536x65536 aborted, 51.5 GB of tiles).
+    fails_with(
+        &["render", "-o", o, "--width", "65536", "--height", "65536"],
+        "--width/--height: image too large (65536x65536: width·height above 2^28 pixels)",
+    );
+    fails_with(
+        &["tree", "scenes/whitted1980.toml", "-o", o, "--pixel", "1,1", "--width", "65536", "--height", "4097"],
+        "--width/--height: image too large",
+    );
+    std::fs::write(&bad, "[render]\nwidth = 65536\nheight = 1\n[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\n")
+        .unwrap();
+    fails_with(&["check", bad.to_str().unwrap(), "--height", "4097"], "--height: image too large (65536x4097:");
+    std::fs::write(&bad, "[render]\nwidth = 65536\nheight = 4097\n[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\n")
+        .unwrap();
+    fails_with(&["render", bad.to_str().unwrap(), "-o", o], "bad.toml:2:9: render.width: image too large");
     assert!(!out.exists(), "no partial output");
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "only bad.toml remains");
 }

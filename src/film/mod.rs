@@ -107,10 +107,15 @@ impl Srgb8Table {
     }
 }
 
+/// Most pixels an image may have (width·height), from a scene file or the command line:
+/// 2^28, 16384×16384, whose render buffers take 6 GiB (12 bytes a pixel twice: the tiles'
+/// and the image's) before the output file is encoded.
+pub const MAX_PIXELS: u64 = 1 << 28;
+
 impl Image {
     /// A black image.
     pub fn new(width: u32, height: u32) -> Self {
-        Image { width, height, pixels: vec![[0.0; 3]; (width * height) as usize] }
+        Image { width, height, pixels: vec![[0.0; 3]; width as usize * height as usize] }
     }
 
     /// The 8-bit sRGB encoding (clipped to [0, 1], rounded to nearest): `srgb8_direct` of

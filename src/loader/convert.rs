@@ -223,7 +223,7 @@ fn settings(r: &RenderSection, ctx: &Ctx) -> R<RenderSettings> {
     };
     let width = pos("width", r.width, d.width)?;
     let height = pos("height", r.height, d.height)?;
-    if width as u64 * height as u64 > 1 << 28 {
+    if width as u64 * height as u64 > crate::film::MAX_PIXELS {
         return err(&kp!["render", "width"], "image too large (width·height above 2^28)");
     }
     let spp = pos("spp", r.spp, d.spp)?;
