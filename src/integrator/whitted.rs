@@ -88,7 +88,9 @@ pub fn trace_stack_bytes(max_depth: u32, lanes: usize) -> usize {
 pub struct WhittedOptions {
     /// Maximum depth (primary = 0).
     pub max_depth: u32,
-    /// Weight cut-off.
+    /// Weight cut-off: a branch whose share of the sample weighs less is not traced. The
+    /// scene's `min_weight`, raised to the least positive f64 (5e-324) when it is 0, so
+    /// that one comparison also cuts branches of zero weight (`Whitted::keeps`).
     pub min_weight: f64,
     /// Lanes whose refracted directions differ by at most this angle (radians) stay in
     /// one ray; 0 splits every distinct direction.
@@ -128,7 +130,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
             scene,
             opts: WhittedOptions {
                 max_depth: s.max_depth,
-                min_weight: s.min_weight,
+                min_weight: s.min_weight.max(f64::from_bits(1)),
                 split_tolerance: s.split_tolerance,
                 transparent_shadows: !s.opaque_shadows && scene.materials.iter().any(|m| m.is_transparent()),
             },
@@ -241,14 +243,14 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
     }
 
     /// Whether a branch whose share of the sample weighs `w` is traced: `w` at least
-    /// `min_weight`, and above zero, so that `min_weight = 0` traces every branch that can
+    /// `min_weight` (never NaN: `max_in` counts a NaN lane as 0). The cut is above zero
+    /// (`WhittedOptions::min_weight`), so that `min_weight = 0` traces every branch that can
     /// add light and none that cannot (a ray of weight 0, a reflection at glass without a
     /// Fresnel term, would add 0·L; between two such surfaces they doubled at every
-    /// level). For any `min_weight` above 0 the test against 0 changes nothing (`w` is never
-    /// NaN: `max_in` counts a NaN lane as 0).
+    /// level). For any `min_weight` above 0 nothing changes.
     #[inline(always)]
     fn keeps(&self, w: f64) -> bool {
-        w > 0.0 && w >= self.opts.min_weight
+        w >= self.opts.min_weight
     }
 
     /// Counts `n` rays of `kind`.
