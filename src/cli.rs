@@ -470,7 +470,10 @@ pub fn run(cli: Cli) -> Result<()> {
             };
             if let Some(l) = wavelength {
                 if !(crate::spectrum::LAMBDA_MIN_NM..=crate::spectrum::LAMBDA_MAX_NM).contains(&l) {
-                    return Err(Error::Usage(format!("--wavelength: {l} nm is outside 360..830 nm")));
+                    return Err(Error::Usage(format!(
+                        "--wavelength: {} nm is outside 360..830 nm",
+                        crate::math::fp::show(l)
+                    )));
                 }
             }
             let (rec, mode) = record_tree(&sc, &ray, wavelength);
@@ -509,7 +512,11 @@ pub fn run(cli: Cli) -> Result<()> {
                 check_output(o, &["png"])?;
             }
             if !(from.is_finite() && to.is_finite() && from > 0.0 && from <= to) {
-                return Err(Error::Usage(format!("--from/--to: need 0 < from <= to (got {from}, {to})")));
+                return Err(Error::Usage(format!(
+                    "--from/--to: need 0 < from <= to (got {}, {})",
+                    crate::math::fp::show(from),
+                    crate::math::fp::show(to)
+                )));
             }
             let ior = crate::loader::resolve_ior(&match material.parse::<f64>() {
                 Ok(n) => crate::loader::schema::IorValue::Number(n),

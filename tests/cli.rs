@@ -156,6 +156,8 @@ fn bad_input_gives_one_line_and_no_output_file() {
     fails_with(&["render", "-o", o, "--depth", "-1"], "invalid value '-1' for '--depth");
     fails_with(&["render", "-o", o, "--split-tolerance", "-0.1"], "invalid value '-0.1' for '--split-tolerance");
     fails_with(&["fresnel", "--n1", "-1", "--n2", "1.5"], "invalid value '-1' for '--n1");
+    // A number echoed back is shown short, not as its 301 digits.
+    fails_with(&["ior", "N-BK7", "--from", "1e300"], "--from/--to: need 0 < from <= to (got 1e300, 830)");
     fails_with(&["tree", "scenes/whitted1980.toml", "-o", o, "--pixel", "-1,5"], "--pixel");
     let bad = dir.path().join("bad.toml");
     std::fs::write(

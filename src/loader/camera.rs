@@ -46,7 +46,7 @@ fn fov(c: &CameraSection, default: f64, max: f64, max_included: bool) -> R<f64> 
         Ok(f)
     } else {
         let close = if max_included { ']' } else { ')' };
-        err(&p("fov_deg"), format!("must be in (0, {max}{close} degrees (got {f})"))
+        err(&p("fov_deg"), format!("must be in (0, {max}{close} degrees (got {})", crate::math::fp::show(f)))
     }
 }
 
@@ -92,7 +92,7 @@ pub(super) fn camera(c: &CameraSection) -> R<Camera> {
                 );
             };
             if !(h.is_finite() && h > 0.0) {
-                return err(&p("height"), format!("must be a finite number > 0 (got {h})"));
+                return err(&p("height"), format!("must be a finite number > 0 (got {})", crate::math::fp::show(h)));
             }
             Orthographic::new(eye, look_at, up, h).map(Camera::Orthographic)
         }

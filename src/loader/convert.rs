@@ -119,7 +119,7 @@ impl Ctx<'_> {
             if x.is_finite() && x >= 0.0 {
                 Ok(x)
             } else {
-                err(path, format!("values must be finite and >= 0 (got {x})"))
+                err(path, format!("values must be finite and >= 0 (got {})", crate::math::fp::show(x)))
             }
         };
         Ok(match v {
@@ -140,7 +140,10 @@ impl Ctx<'_> {
             },
             ColorValue::Blackbody(k) => {
                 if !(k.is_finite() && *k > 0.0) {
-                    return err(path, format!("black-body temperature must be > 0 K (got {k})"));
+                    return err(
+                        path,
+                        format!("black-body temperature must be > 0 K (got {})", crate::math::fp::show(*k)),
+                    );
                 }
                 Spectrum::blackbody(*k, kind)
             }
@@ -178,7 +181,7 @@ impl Ctx<'_> {
         match v {
             ColorValue::Checker(a, b, scale) => {
                 if !(scale.is_finite() && *scale > 0.0) {
-                    return err(path, format!("checker scale must be > 0 (got {scale})"));
+                    return err(path, format!("checker scale must be > 0 (got {})", crate::math::fp::show(*scale)));
                 }
                 Ok(Texture::Checker {
                     a: self.spectrum(a, SpectrumKind::Reflectance, path)?,
@@ -233,7 +236,10 @@ fn settings(r: &RenderSection, ctx: &Ctx) -> R<RenderSettings> {
     }
     let min_weight = r.min_weight.unwrap_or(d.min_weight);
     if !(min_weight.is_finite() && (0.0..1.0).contains(&min_weight)) {
-        return err(&kp!["render", "min_weight"], format!("must be in [0, 1) (got {min_weight})"));
+        return err(
+            &kp!["render", "min_weight"],
+            format!("must be in [0, 1) (got {})", crate::math::fp::show(min_weight)),
+        );
     }
     let max_depth = r.max_depth.unwrap_or(d.max_depth);
     if max_depth > crate::integrator::MAX_DEPTH {
@@ -285,7 +291,7 @@ fn settings(r: &RenderSection, ctx: &Ctx) -> R<RenderSettings> {
 fn light(i: usize, l: &LightSection, ctx: &Ctx) -> R<Light> {
     let intensity = l.intensity.unwrap_or(1.0);
     if !(intensity.is_finite() && intensity >= 0.0) {
-        return err(&kp!["light", i, "intensity"], format!("must be >= 0 (got {intensity})"));
+        return err(&kp!["light", i, "intensity"], format!("must be >= 0 (got {})", crate::math::fp::show(intensity)));
     }
     let emission = match &l.color {
         None => Spectrum::named("d65", SpectrumKind::Illuminant).expect("d65 is built in"),
@@ -347,7 +353,7 @@ fn material(name: &str, m: &MaterialSection, ctx: &Ctx, ior: IorResolver) -> R<M
     };
     let shininess = m.shininess.unwrap_or(d.shininess);
     if !(shininess.is_finite() && shininess >= 0.0) {
-        return Err(kerr("shininess", format!("must be >= 0 (got {shininess})")));
+        return Err(kerr("shininess", format!("must be >= 0 (got {})", crate::math::fp::show(shininess))));
     }
     let ior_v = match &m.ior {
         None => Ior::Constant(if transparent { 1.5 } else { 1.0 }),
@@ -361,7 +367,10 @@ fn material(name: &str, m: &MaterialSection, ctx: &Ctx, ior: IorResolver) -> R<M
         }
         Some(AbsorptionValue::Transmittance { color, distance }) => {
             if !(distance.is_finite() && *distance > 0.0) {
-                return Err(kerr("absorption", format!("distance must be > 0 (got {distance})")));
+                return Err(kerr(
+                    "absorption",
+                    format!("distance must be > 0 (got {})", crate::math::fp::show(*distance)),
+                ));
             }
             let parts = path("absorption");
             let c = ctx.spectrum(color, SpectrumKind::Reflectance, &parts)?;

@@ -73,7 +73,7 @@ pub fn resolve_ior(v: &IorValue) -> std::result::Result<Ior, String> {
             if n.is_finite() && *n >= 1.0 {
                 Ok(Ior::Constant(*n))
             } else {
-                Err(format!("an index of refraction must be >= 1 (got {n})"))
+                Err(format!("an index of refraction must be >= 1 (got {})", crate::math::fp::show(*n)))
             }
         }
         IorValue::Name(name) => match glasses::builtin().get(name) {

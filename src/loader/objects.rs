@@ -273,7 +273,7 @@ pub(super) fn object(i: usize, o: &ObjectSection, materials: &HashMap<String, u3
             };
             let radius = o.radius.unwrap_or(1.0);
             if !(radius.is_finite() && radius > 0.0) {
-                return err(&p("radius"), format!("radius must be > 0 (got {radius})"));
+                return err(&p("radius"), format!("radius must be > 0 (got {})", crate::math::fp::show(radius)));
             }
             let algorithm = sphere_algorithm(o.algorithm.as_deref(), &p("algorithm"))?;
             Shape::Sphere(Sphere { center, radius, algorithm })
@@ -378,10 +378,10 @@ pub(super) fn object(i: usize, o: &ObjectSection, materials: &HashMap<String, u3
             let major = o.major_radius.unwrap_or(1.0);
             let minor = o.minor_radius.unwrap_or(0.25);
             if !(major.is_finite() && major > 0.0) {
-                return err(&p("major_radius"), format!("must be > 0 (got {major})"));
+                return err(&p("major_radius"), format!("must be > 0 (got {})", crate::math::fp::show(major)));
             }
             if !(minor.is_finite() && minor > 0.0) {
-                return err(&p("minor_radius"), format!("must be > 0 (got {minor})"));
+                return err(&p("minor_radius"), format!("must be > 0 (got {})", crate::math::fp::show(minor)));
             }
             Shape::Torus(Torus::new(major, minor).with_solver(poly_solver(o.solver.as_deref(), &p("solver"))?))
         }
@@ -423,7 +423,7 @@ fn positive(v: Option<f64>, default: f64, path: &[Seg]) -> R<f64> {
     if x.is_finite() && x > 0.0 {
         Ok(x)
     } else {
-        err(path, format!("must be a finite number > 0 (got {x})"))
+        err(path, format!("must be a finite number > 0 (got {})", crate::math::fp::show(x)))
     }
 }
 
@@ -438,7 +438,10 @@ fn quadric(i: usize, o: &ObjectSection) -> R<Shape> {
             (h, None) => {
                 let h = h.unwrap_or(45.0);
                 if !(h > 0.0 && h < 90.0) {
-                    return err(&p("half_angle"), format!("must be in (0, 90) degrees (got {h})"));
+                    return err(
+                        &p("half_angle"),
+                        format!("must be in (0, 90) degrees (got {})", crate::math::fp::show(h)),
+                    );
                 }
                 Quadric::cone_half_angle(h.to_radians())
             }
@@ -446,7 +449,10 @@ fn quadric(i: usize, o: &ObjectSection) -> R<Shape> {
         "paraboloid" => {
             let f = o.focal_length.unwrap_or(0.25);
             if !(f.is_finite() && f != 0.0) {
-                return err(&p("focal_length"), format!("must be finite and non-zero (got {f})"));
+                return err(
+                    &p("focal_length"),
+                    format!("must be finite and non-zero (got {})", crate::math::fp::show(f)),
+                );
             }
             Quadric::paraboloid(f)
         }
@@ -474,7 +480,10 @@ fn quadric(i: usize, o: &ObjectSection) -> R<Shape> {
     };
     let (y0, y1) = (o.y_min.unwrap_or(f64::NEG_INFINITY), o.y_max.unwrap_or(f64::INFINITY));
     if y0.is_nan() || y1.is_nan() || y0 >= y1 {
-        return err(&p("y_max"), format!("y_max must exceed y_min (got {y0} and {y1})"));
+        return err(
+            &p("y_max"),
+            format!("y_max must exceed y_min (got {} and {})", crate::math::fp::show(y0), crate::math::fp::show(y1)),
+        );
     }
     let mut q = q.clip_y(y0, y1);
     if o.clip_min.is_some() || o.clip_max.is_some() {
@@ -507,7 +516,13 @@ fn superquadric(i: usize, o: &ObjectSection) -> R<Shape> {
         if (SUPERQUADRIC_EXPONENT_MIN..=SUPERQUADRIC_EXPONENT_MAX).contains(&e) {
             Ok(e)
         } else {
-            err(&p(k), format!("must be in [{SUPERQUADRIC_EXPONENT_MIN}, {SUPERQUADRIC_EXPONENT_MAX}] (got {e})"))
+            err(
+                &p(k),
+                format!(
+                    "must be in [{SUPERQUADRIC_EXPONENT_MIN}, {SUPERQUADRIC_EXPONENT_MAX}] (got {})",
+                    crate::math::fp::show(e)
+                ),
+            )
         }
     };
     let (e1, e2) = (exponent(o.e1, "e1")?, exponent(o.e2, "e2")?);

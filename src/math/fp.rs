@@ -393,6 +393,18 @@ fn split(a: f64) -> (f64, f64) {
     (hi, a - hi)
 }
 
+/// A number from the user, for an error message: as Rust writes it (the shortest form that
+/// reads back the same) unless that runs long, 1e16 and above or under 1e-6 in size, which
+/// get an exponent (`1e300`, not 301 digits).
+pub fn show(x: f64) -> String {
+    let a = x.abs();
+    if a.is_finite() && (a >= 1e16 || (a != 0.0 && a < 1e-6)) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 /// `p` as a whole number, if it is one in `[0, max]`: the test without `fract` (a libm call
 /// on baseline x86-64), by a cast, which truncates (NaN to 0).
 #[inline]
@@ -474,6 +486,26 @@ pub const IMPLICIT_REFINE_REL: f64 = 1e-6;
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn user_numbers_are_shown_short() {
+        let cases = [
+            (1.5, "1.5"),
+            (-0.25, "-0.25"),
+            (830.0, "830"),
+            (0.0, "0"),
+            (1e300, "1e300"),
+            (-1e-9, "-1e-9"),
+            (123456789012345.0, "123456789012345"),
+            (1e16, "1e16"),
+            (1.25e-7, "1.25e-7"),
+            (f64::INFINITY, "inf"),
+            (f64::NAN, "NaN"),
+        ];
+        for (x, text) in cases {
+            assert_eq!(show(x), text);
+        }
+    }
+
     use super::*;
 
     #[test]
