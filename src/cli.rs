@@ -707,8 +707,8 @@ fn on_trace_stack<R: Send>(max_depth: u32, lanes: usize, f: impl FnOnce() -> R +
 
 /// Nesting levels of a tree's JSON printed one value to a line and indented (a node at
 /// depth k opens level 2k + 2, so nodes to depth 14 are); deeper levels are printed
-/// compactly. Indenting every level made a chain of n levels O(n²) bytes: at depth 2000,
-/// 1 GB in 12 s (of which 6001 nodes).
+/// compactly. Indenting every level made a chain of n levels O(n²) bytes: a chain 2000
+/// deep (6001 nodes) took 1 GB.
 pub const TREE_JSON_INDENTED_LEVELS: usize = 31;
 
 /// `json` as text: serde_json's pretty layout (two spaces a level) for the first
