@@ -111,10 +111,11 @@ pub fn read_image(path: &Path) -> Result<Image> {
     let fail = |msg: String| Error::Usage(format!("{}: {msg}", path.display()));
     match Format::from_path(path) {
         Some(Format::Exr) => {
-            // The size from the header first: the pixels are allocated before they are read.
+            // The sizes from the headers first (any layer may be the one read): the pixels
+            // are allocated before they are read.
             let meta = exr::meta::MetaData::read_from_file(path, false)
                 .map_err(|e| fail(format!("not a readable EXR ({e})")))?;
-            if let Some(h) = meta.headers.first() {
+            for h in meta.headers.iter() {
                 let (w, h) = (h.layer_size.width() as u64, h.layer_size.height() as u64);
                 if w * h > crate::film::MAX_PIXELS {
                     return Err(fail(format!("image too large ({w}x{h}: width·height above 2^28 pixels)")));
