@@ -417,7 +417,7 @@ pub fn run(cli: Cli) -> Result<()> {
             });
             overrides.apply(&mut sc)?;
             let progress = !quiet && std::io::stderr().is_terminal();
-            let out = render::render(&sc, &RenderOptions { threads: threads.map(|t| t as usize), progress });
+            let out = render::try_render(&sc, &RenderOptions { threads: threads.map(|t| t as usize), progress })?;
             out.image.write(&output)?;
             if stats {
                 let s = &out.stats;
@@ -476,7 +476,7 @@ pub fn run(cli: Cli) -> Result<()> {
                     )));
                 }
             }
-            let (rec, mode) = record_tree(&sc, &ray, wavelength);
+            let (rec, mode) = try_record_tree(&sc, &ray, wavelength)?;
             if picture {
                 let view = view.unwrap_or(ViewArg::Camera).into();
                 return crate::treeplot::write(&output, &sc, &rec, mode, view);
@@ -485,9 +485,9 @@ pub fn run(cli: Cli) -> Result<()> {
             // document nests as deep as the tree, and so do the calls that make, print and
             // free it.
             let lanes = if wavelength.is_some() { 1 } else { render::packet_width(mode, sc.settings.wavelengths) };
-            let text = on_trace_stack(sc.settings.max_depth, lanes, || {
+            let text = try_on_trace_stack(sc.settings.max_depth, lanes, || {
                 tree_json_text(&tree_json(&sc, &rec, mode, pixel, &scene))
-            })
+            })?
             .map_err(|e| Error::Write { path: output.clone(), msg: e.to_string() })?;
             write_atomic(&output, &text)
         }
@@ -682,26 +682,42 @@ fn geometry_stats(sc: &Scene, load: std::time::Duration, flatten: Option<std::ti
     out
 }
 
-/// Trace one ray with a recorder: the same `Whitted::trace` the renderer runs.
+/// Trace one ray with a recorder: the same `Whitted::trace` the renderer runs. On a
+/// thread whose stack holds the deepest tree the scene asks for, or, when none can be
+/// made, on the calling thread (`try_record_tree` reports that case instead).
 pub fn record_tree(sc: &Scene, ray: &Ray, wavelength: Option<f64>) -> (Recorder, Mode) {
-    // On a thread whose stack holds the deepest tree the scene asks for.
-    let lanes = match wavelength {
-        Some(_) => 1,
-        None => render::packet_width(render::resolve_mode(sc), sc.settings.wavelengths),
-    };
-    on_trace_stack(sc.settings.max_depth, lanes, || record_tree_here(sc, ray, wavelength))
+    let lanes = tree_lanes(sc, wavelength);
+    match try_on_trace_stack(sc.settings.max_depth, lanes, || record_tree_here(sc, ray, wavelength)) {
+        Ok(r) => r,
+        Err(_) => record_tree_here(sc, ray, wavelength),
+    }
 }
 
-/// `f` run on a thread whose stack is `trace_stack_bytes(max_depth, lanes)` (on the
-/// calling thread if no thread can be made), for work that recurses once or a few times
-/// per level of a ray tree.
-fn on_trace_stack<R: Send>(max_depth: u32, lanes: usize, f: impl FnOnce() -> R + Send) -> R {
+/// `record_tree`, or `Err` (one line) when no thread with the stack it needs can be made.
+pub fn try_record_tree(sc: &Scene, ray: &Ray, wavelength: Option<f64>) -> Result<(Recorder, Mode)> {
+    try_on_trace_stack(sc.settings.max_depth, tree_lanes(sc, wavelength), || record_tree_here(sc, ray, wavelength))
+}
+
+/// The packet width a recorded tree traces.
+fn tree_lanes(sc: &Scene, wavelength: Option<f64>) -> usize {
+    match wavelength {
+        Some(_) => 1,
+        None => render::packet_width(render::resolve_mode(sc), sc.settings.wavelengths),
+    }
+}
+
+/// `f` run on a thread whose stack is `trace_stack_bytes(max_depth, lanes)`, for work that
+/// recurses once or a few times per level of a ray tree; `Err` when the thread cannot be
+/// made (the calling thread's stack may not hold the recursion).
+fn try_on_trace_stack<R: Send>(max_depth: u32, lanes: usize, f: impl FnOnce() -> R + Send) -> Result<R> {
     let stack = crate::integrator::trace_stack_bytes(max_depth, lanes);
-    let f = std::sync::Mutex::new(Some(f));
-    let run = || (f.lock().unwrap_or_else(|e| e.into_inner()).take().expect("run once"))();
-    std::thread::scope(|s| match std::thread::Builder::new().stack_size(stack).spawn_scoped(s, run) {
-        Ok(h) => h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)),
-        Err(_) => run(),
+    std::thread::scope(|s| match std::thread::Builder::new().stack_size(stack).spawn_scoped(s, f) {
+        Ok(h) => Ok(h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))),
+        Err(e) => Err(Error::Resources(format!(
+            "tree: cannot start a thread with a stack of {} MiB, which max_depth {max_depth} needs with \
+             {lanes}-lane packets ({e}); lower the depth or the wavelengths",
+            stack >> 20
+        ))),
     })
 }
 

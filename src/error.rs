@@ -28,6 +28,10 @@ pub enum Error {
     /// A bad command-line value, naming the flag.
     #[error("{0}")]
     Usage(String),
+    /// The machine cannot give what the work needs (threads with the stacks a deep tree
+    /// needs).
+    #[error("{0}")]
+    Resources(String),
 }
 
 /// Result with the crate's error.

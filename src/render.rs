@@ -72,8 +72,21 @@ pub fn packet_width(mode: Mode, n: usize) -> usize {
     }
 }
 
-/// Render the scene.
+/// Render the scene: `try_render`, or, when its threads cannot be made, on the calling
+/// thread (whose stack may be too small for a deep scene's recursion; the command line
+/// reports that case instead, through `try_render`).
 pub fn render(scene: &Scene, opts: &RenderOptions) -> RenderOutput {
+    render_with(scene, opts, true).unwrap_or_else(|_| unreachable!("the fallback always renders"))
+}
+
+/// Render the scene on threads whose stacks hold its deepest tree; `Err` (one line: how
+/// many threads of what stack, and why) when they cannot be made, as under a tight
+/// memory limit, where the calling thread would overflow its stack.
+pub fn try_render(scene: &Scene, opts: &RenderOptions) -> crate::error::Result<RenderOutput> {
+    render_with(scene, opts, false)
+}
+
+fn render_with(scene: &Scene, opts: &RenderOptions, fallback: bool) -> crate::error::Result<RenderOutput> {
     let mode = resolve_mode(scene);
     let n = scene.settings.wavelengths.clamp(1, 64);
     let run = || match mode {
@@ -91,13 +104,17 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> RenderOutput {
     // A pool of its own, whose threads' stacks hold the deepest tree the scene asks for
     // (rayon's default threads have 2 MiB, a few thousand levels).
     let lanes = packet_width(mode, n);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.threads.unwrap_or(0))
-        .stack_size(crate::integrator::trace_stack_bytes(scene.settings.max_depth, lanes))
-        .build();
+    let stack = crate::integrator::trace_stack_bytes(scene.settings.max_depth, lanes);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(opts.threads.unwrap_or(0)).stack_size(stack).build();
     match pool {
-        Ok(pool) => pool.install(run),
-        Err(_) => run(),
+        Ok(pool) => Ok(pool.install(run)),
+        Err(_) if fallback => Ok(run()),
+        Err(e) => Err(crate::error::Error::Resources(format!(
+            "render: cannot start its threads with stacks of {} MiB each, which max_depth {} needs with \
+             {lanes}-lane packets ({e}); lower the depth, the wavelengths or --threads",
+            stack >> 20,
+            scene.settings.max_depth
+        ))),
     }
 }
 

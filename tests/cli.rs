@@ -660,3 +660,53 @@ fn a_zero_cut_traces_no_branch_of_zero_weight() {
         assert!(err.contains(&format!(" {} total", 16 + 16 * lanes * 12)), "{mode}: {err}");
     }
 }
+
+#[test]
+fn threads_a_deep_tree_cannot_have_are_one_error_line() {
+    // Under a 600 MB address-space limit the render's threads cannot get the 672 MiB
+    // stacks the corridor at depth 10 000 needs in 64-lane packets. Run on the calling
+    // thread instead, as before, it overflowed that thread's stack and aborted; now the
+    // command says so in one line and writes nothing.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("corridor.toml");
+    std::fs::write(&scene, MIRROR_CORRIDOR).unwrap();
+    let s = scene.to_str().unwrap();
+    let limited = |args: &[&str]| {
+        let mut c = Command::new("sh");
+        c.arg("-c").arg("ulimit -v 600000 && exec \"$0\" \"$@\"").arg(env!("CARGO_BIN_EXE_prism")).args(args);
+        c.output().unwrap()
+    };
+    let out = dir.path().join("c.exr");
+    let json = dir.path().join("c.json");
+    for (args, expect) in [
+        (
+            vec!["render", s, "--mode", "spectral", "--wavelengths", "64", "-q", "-o", out.to_str().unwrap()],
+            "render: cannot start its threads with stacks of 672 MiB each, which max_depth 10000 needs with 64-lane packets",
+        ),
+        (
+            vec!["tree", s, "--pixel", "2,2", "--mode", "spectral", "--wavelengths", "64", "-o", json.to_str().unwrap()],
+            "tree: cannot start a thread with a stack of 672 MiB, which max_depth 10000 needs with 64-lane packets",
+        ),
+    ] {
+        let o = limited(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains(expect), "{err}");
+    }
+    assert!(!out.exists() && !json.exists());
+    // The same limit leaves room for a shallow render.
+    let png = dir.path().join("w.png");
+    let o = limited(&[
+        "render",
+        "scenes/whitted1980.toml",
+        "--width",
+        "32",
+        "--height",
+        "24",
+        "-q",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success() && png.exists(), "{}", String::from_utf8_lossy(&o.stderr));
+}
