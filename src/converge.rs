@@ -26,7 +26,7 @@ use crate::compare::{compare, Metrics};
 use crate::error::{Error, Result};
 use crate::film::{write_atomic, Image};
 use crate::plot::{Axis, Plot, Series};
-use crate::render::{render, RenderOptions};
+use crate::render::{try_render, RenderOptions};
 use crate::scene::{RenderMode, RenderSettings, Scene};
 use crate::spectrum::{LambdaPdf, Placement, WavelengthSampling};
 use std::path::{Path, PathBuf};
@@ -208,12 +208,17 @@ fn sized(scene: &Scene, width: u32) -> (u32, u32) {
     (width, h)
 }
 
-fn render_setting(base: &Scene, setting: &Setting, size: (u32, u32), threads: Option<usize>) -> (Image, f64, u64) {
+fn render_setting(
+    base: &Scene,
+    setting: &Setting,
+    size: (u32, u32),
+    threads: Option<usize>,
+) -> Result<(Image, f64, u64)> {
     let mut sc = base.clone();
     setting.apply(&mut sc.settings);
     (sc.settings.width, sc.settings.height) = size;
-    let out = render(&sc, &RenderOptions { threads, progress: false });
-    (out.image, out.elapsed.as_secs_f64(), out.stats.rays())
+    let out = try_render(&sc, &RenderOptions { threads, progress: false })?;
+    Ok((out.image, out.elapsed.as_secs_f64(), out.stats.rays()))
 }
 
 /// Run the ladder on the scene at `path`, with the cache under `out/cache`. `log` gets one
@@ -251,7 +256,7 @@ pub fn run(path: &Path, out: &Path, opts: &ConvergeOptions, log: &mut dyn FnMut(
     let (ref_img, cached) = match crate::compare::read_image(&cache) {
         Ok(img) if (img.width, img.height) == size => (img, true),
         _ => {
-            let (img, t, _) = render_setting(&ref_scene, &reference, size, opts.threads);
+            let (img, t, _) = render_setting(&ref_scene, &reference, size, opts.threads)?;
             img.write(&cache)?;
             log(&format!("reference ({}) in {t:.1} s", reference.describe()));
             (img, false)
@@ -261,7 +266,7 @@ pub fn run(path: &Path, out: &Path, opts: &ConvergeOptions, log: &mut dyn FnMut(
 
     let mut rows = Vec::new();
     for setting in ladder(&own, opts.quick) {
-        let (img, time_s, rays) = render_setting(&scene, &setting, size, opts.threads);
+        let (img, time_s, rays) = render_setting(&scene, &setting, size, opts.threads)?;
         let metrics = compare(&ref_img, &img).map_err(Error::Usage)?.metrics;
         log(&format!("{}: {time_s:.2} s, mean ΔE00 {:.3}", setting.describe(), metrics.mean_de));
         let is_default = setting.mode == own.mode
