@@ -695,7 +695,8 @@ fn threads_a_deep_tree_cannot_have_are_one_error_line() {
         assert!(err.contains(expect), "{err}");
     }
     assert!(!out.exists() && !json.exists());
-    // The same limit leaves room for a shallow render.
+    // The same limit leaves room for a shallow render (on two threads, whatever the
+    // machine: each thread's stack is 8 MiB and more).
     let png = dir.path().join("w.png");
     let o = limited(&[
         "render",
@@ -704,6 +705,8 @@ fn threads_a_deep_tree_cannot_have_are_one_error_line() {
         "32",
         "--height",
         "24",
+        "--threads",
+        "2",
         "-q",
         "-o",
         png.to_str().unwrap(),
