@@ -138,13 +138,14 @@ impl RenderOverrides {
     /// `film::MAX_PIXELS` pixels (the bound a scene file's size is held to).
     pub fn apply(&self, scene: &mut Scene) -> Result<()> {
         let (w, h) = (self.width.unwrap_or(scene.settings.width), self.height.unwrap_or(scene.settings.height));
-        if (self.width.is_some() || self.height.is_some()) && u64::from(w) * u64::from(h) > crate::film::MAX_PIXELS {
-            let flags = match (self.width, self.height) {
-                (Some(_), Some(_)) => "--width/--height",
-                (Some(_), None) => "--width",
-                _ => "--height",
-            };
-            return Err(Error::Usage(format!("{flags}: image too large ({w}x{h}: width·height above 2^28 pixels)")));
+        let flags = match (self.width, self.height) {
+            (Some(_), Some(_)) => "--width/--height",
+            (Some(_), None) => "--width",
+            (None, Some(_)) => "--height",
+            (None, None) => "",
+        };
+        if let Some(msg) = crate::film::size_error(w.into(), h.into()).filter(|_| !flags.is_empty()) {
+            return Err(Error::Usage(format!("{flags}: {msg}")));
         }
         let s = &mut scene.settings;
         if let Some(m) = self.mode {
@@ -484,8 +485,7 @@ pub fn run(cli: Cli) -> Result<()> {
             // Built, written and dropped on a stack that holds the tree's depth: the
             // document nests as deep as the tree, and so do the calls that make, print and
             // free it.
-            let lanes = if wavelength.is_some() { 1 } else { render::packet_width(mode, sc.settings.wavelengths) };
-            let text = try_on_trace_stack(sc.settings.max_depth, lanes, || {
+            let text = try_on_trace_stack(sc.settings.max_depth, tree_lanes(&sc, wavelength), || {
                 tree_json_text(&tree_json(&sc, &rec, mode, pixel, &scene))
             })?
             .map_err(|e| Error::Write { path: output.clone(), msg: e.to_string() })?;
@@ -827,17 +827,16 @@ fn record_tree_here(sc: &Scene, ray: &Ray, wavelength: Option<f64>) -> (Recorder
     let mode = render::resolve_mode(sc);
     let n = sc.settings.wavelengths.clamp(1, 64);
     // The tree uses the packet's centred offset (u = 0.5), so wavelengths are reproducible.
-    let rec = match mode {
-        Mode::Rgb => go::<3>(sc, ray, SampledWavelengths::rgb()),
-        Mode::Spectral => match n {
-            1 => go::<1>(sc, ray, SampledWavelengths::stratified(n, 0.5)),
-            2 => go::<2>(sc, ray, SampledWavelengths::stratified(n, 0.5)),
-            3 | 4 => go::<4>(sc, ray, SampledWavelengths::stratified(n, 0.5)),
-            5..=8 => go::<8>(sc, ray, SampledWavelengths::stratified(n, 0.5)),
-            9..=16 => go::<16>(sc, ray, SampledWavelengths::stratified(n, 0.5)),
-            17..=32 => go::<32>(sc, ray, SampledWavelengths::stratified(n, 0.5)),
-            _ => go::<64>(sc, ray, SampledWavelengths::stratified(n, 0.5)),
-        },
+    // The packet widths the render traces (`render::packet_width`).
+    let rec = match render::packet_width(mode, n) {
+        3 => go::<3>(sc, ray, SampledWavelengths::rgb()),
+        1 => go::<1>(sc, ray, SampledWavelengths::stratified(n, 0.5)),
+        2 => go::<2>(sc, ray, SampledWavelengths::stratified(n, 0.5)),
+        4 => go::<4>(sc, ray, SampledWavelengths::stratified(n, 0.5)),
+        8 => go::<8>(sc, ray, SampledWavelengths::stratified(n, 0.5)),
+        16 => go::<16>(sc, ray, SampledWavelengths::stratified(n, 0.5)),
+        32 => go::<32>(sc, ray, SampledWavelengths::stratified(n, 0.5)),
+        _ => go::<64>(sc, ray, SampledWavelengths::stratified(n, 0.5)),
     };
     (rec, mode)
 }

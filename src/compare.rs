@@ -116,9 +116,8 @@ pub fn read_image(path: &Path) -> Result<Image> {
             let meta = exr::meta::MetaData::read_from_file(path, false)
                 .map_err(|e| fail(format!("not a readable EXR ({e})")))?;
             for h in meta.headers.iter() {
-                let (w, h) = (h.layer_size.width() as u64, h.layer_size.height() as u64);
-                if w * h > crate::film::MAX_PIXELS {
-                    return Err(fail(format!("image too large ({w}x{h}: width·height above 2^28 pixels)")));
+                if let Some(msg) = crate::film::size_error(h.layer_size.width() as u64, h.layer_size.height() as u64) {
+                    return Err(fail(msg));
                 }
             }
             let img = exr::prelude::read_first_rgba_layer_from_file(

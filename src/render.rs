@@ -76,45 +76,47 @@ pub fn packet_width(mode: Mode, n: usize) -> usize {
 /// thread (whose stack may be too small for a deep scene's recursion; the command line
 /// reports that case instead, through `try_render`).
 pub fn render(scene: &Scene, opts: &RenderOptions) -> RenderOutput {
-    render_with(scene, opts, true).unwrap_or_else(|_| unreachable!("the fallback always renders"))
+    match render_pool(scene, opts) {
+        Ok(pool) => pool.install(|| render_here(scene, opts)),
+        Err(_) => render_here(scene, opts),
+    }
 }
 
 /// Render the scene on threads whose stacks hold its deepest tree; `Err` (one line: how
 /// many threads of what stack, and why) when they cannot be made, as under a tight
 /// memory limit, where the calling thread would overflow its stack.
 pub fn try_render(scene: &Scene, opts: &RenderOptions) -> crate::error::Result<RenderOutput> {
-    render_with(scene, opts, false)
+    Ok(render_pool(scene, opts)?.install(|| render_here(scene, opts)))
 }
 
-fn render_with(scene: &Scene, opts: &RenderOptions, fallback: bool) -> crate::error::Result<RenderOutput> {
-    let mode = resolve_mode(scene);
-    let n = scene.settings.wavelengths.clamp(1, 64);
-    let run = || match mode {
-        Mode::Rgb => render_lanes::<3>(scene, 3, mode, opts),
-        Mode::Spectral => match n {
-            1 => render_lanes::<1>(scene, n, mode, opts),
-            2 => render_lanes::<2>(scene, n, mode, opts),
-            3 | 4 => render_lanes::<4>(scene, n, mode, opts),
-            5..=8 => render_lanes::<8>(scene, n, mode, opts),
-            9..=16 => render_lanes::<16>(scene, n, mode, opts),
-            17..=32 => render_lanes::<32>(scene, n, mode, opts),
-            _ => render_lanes::<64>(scene, n, mode, opts),
-        },
-    };
-    // A pool of its own, whose threads' stacks hold the deepest tree the scene asks for
-    // (rayon's default threads have 2 MiB, a few thousand levels).
-    let lanes = packet_width(mode, n);
+/// A pool of the render's own, whose threads' stacks hold the deepest tree the scene asks
+/// for (rayon's default threads have 2 MiB, a few thousand levels).
+fn render_pool(scene: &Scene, opts: &RenderOptions) -> crate::error::Result<rayon::ThreadPool> {
+    let lanes = packet_width(resolve_mode(scene), scene.settings.wavelengths);
     let stack = crate::integrator::trace_stack_bytes(scene.settings.max_depth, lanes);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(opts.threads.unwrap_or(0)).stack_size(stack).build();
-    match pool {
-        Ok(pool) => Ok(pool.install(run)),
-        Err(_) if fallback => Ok(run()),
-        Err(e) => Err(crate::error::Error::Resources(format!(
+    rayon::ThreadPoolBuilder::new().num_threads(opts.threads.unwrap_or(0)).stack_size(stack).build().map_err(|e| {
+        crate::error::Error::Resources(format!(
             "render: cannot start its threads with stacks of {} MiB each, which max_depth {} needs with \
              {lanes}-lane packets ({e}); lower the depth, the wavelengths or --threads",
             stack >> 20,
             scene.settings.max_depth
-        ))),
+        ))
+    })
+}
+
+/// The render on the current thread's pool, in packets of `packet_width` lanes.
+fn render_here(scene: &Scene, opts: &RenderOptions) -> RenderOutput {
+    let mode = resolve_mode(scene);
+    let n = scene.settings.wavelengths.clamp(1, 64);
+    match packet_width(mode, n) {
+        1 => render_lanes::<1>(scene, n, mode, opts),
+        2 => render_lanes::<2>(scene, n, mode, opts),
+        3 => render_lanes::<3>(scene, 3, mode, opts),
+        4 => render_lanes::<4>(scene, n, mode, opts),
+        8 => render_lanes::<8>(scene, n, mode, opts),
+        16 => render_lanes::<16>(scene, n, mode, opts),
+        32 => render_lanes::<32>(scene, n, mode, opts),
+        _ => render_lanes::<64>(scene, n, mode, opts),
     }
 }
 
@@ -278,8 +280,9 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
 mod tests {
     use super::*;
 
-    /// `packet_width` names the width `render`'s dispatch compiles for every count of
-    /// wavelengths (the stack of the render's threads is sized by it).
+    /// `packet_width`, which `render` and `prism tree` dispatch on and size their threads'
+    /// stacks by, is the compiled width for every count of wavelengths: the count rounded
+    /// up to 1, 2, 4, 8, 16, 32 or 64, and 3 in RGB mode.
     #[test]
     fn packet_width_is_the_dispatched_width() {
         let dispatched = |n: usize| match n {

@@ -112,6 +112,13 @@ impl Srgb8Table {
 /// and the image's) before the output file is encoded.
 pub const MAX_PIXELS: u64 = 1 << 28;
 
+/// Why a `width`×`height` image is refused (more than `MAX_PIXELS` pixels), if it is: the
+/// one check of a scene's size, the command line's and an EXR read for comparison.
+pub fn size_error(width: u64, height: u64) -> Option<String> {
+    (width.saturating_mul(height) > MAX_PIXELS)
+        .then(|| format!("image too large ({width}x{height}: width·height above 2^28 pixels)"))
+}
+
 impl Image {
     /// A black image.
     pub fn new(width: u32, height: u32) -> Self {

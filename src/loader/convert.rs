@@ -226,8 +226,8 @@ fn settings(r: &RenderSection, ctx: &Ctx) -> R<RenderSettings> {
     };
     let width = pos("width", r.width, d.width)?;
     let height = pos("height", r.height, d.height)?;
-    if width as u64 * height as u64 > crate::film::MAX_PIXELS {
-        return err(&kp!["render", "width"], "image too large (width·height above 2^28)");
+    if let Some(msg) = crate::film::size_error(width.into(), height.into()) {
+        return err(&kp!["render", "width"], msg);
     }
     let spp = pos("spp", r.spp, d.spp)?;
     let wavelengths = pos("wavelengths", r.wavelengths, d.wavelengths as u32)? as usize;
