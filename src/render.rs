@@ -10,7 +10,8 @@
 //! same bytes whatever the number of threads.
 
 use crate::film::Image;
-use crate::integrator::{NoTree, Whitted};
+use crate::integrator::{NoTree, Packets, Whitted, PACKET_LANES};
+use crate::math::Ray;
 use crate::math::fp;
 use crate::sampling::{strata, Rng};
 use crate::scene::{RenderMode, Scene, Stats};
@@ -30,6 +31,9 @@ pub struct RenderOptions {
     pub threads: Option<usize>,
     /// Show a progress bar on stderr.
     pub progress: bool,
+    /// Trace every camera sample on its own, never in pixel packets
+    /// (`integrator::Packets`): the same image bits, for comparing the two.
+    pub single_rays: bool,
 }
 
 /// What a render produced.
@@ -180,6 +184,8 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
         None
     };
     let start = Instant::now();
+    // Pixel packets where their kernels cover the scene.
+    let packets = if opts.single_rays { None } else { Packets::new(scene, L) };
     let (cols, rows) = strata(s.spp.max(1));
     // Each tile writes its pixels into a block of its own in a tile-major buffer (so the
     // jobs hold disjoint slices, and nothing is allocated per tile), copied into the
@@ -202,6 +208,13 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
             let ti = ti as u32;
             let (tx, ty) = (ti % tiles_x, ti / tiles_x);
             let mut tracer = Whitted::new(scene, NoTree);
+            if let Some(pk) = &packets {
+                render_tile_packets::<L>(scene, pk, &mut tracer, mode, n, tx, ty, block);
+                if let Some(b) = &bar {
+                    b.inc(1);
+                }
+                return tracer.stats;
+            }
             // One packet per tile, redrawn in place for every sample.
             let mut wl = packet::<L>(mode, n, 0.5, s.wavelength_sampling);
             let mut cmf = [[0.0; 3]; L];
@@ -276,6 +289,114 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
     RenderOutput { image, stats, elapsed: start.elapsed(), mode, lanes: if mode == Mode::Rgb { 3 } else { n } }
 }
 
+/// One tile of a render in pixel packets: the loop of `render_lanes` (the same samples
+/// and wavelengths, drawn in the same order from the same streams, and summed per pixel in
+/// the same order), the camera rays of `PACKET_LANES` consecutive samples (of one pixel,
+/// or of neighbouring pixels in a row) traced as one packet, each with its own
+/// wavelengths.
+#[allow(clippy::too_many_arguments)]
+fn render_tile_packets<const L: usize>(
+    scene: &Scene,
+    pk: &Packets,
+    tracer: &mut Whitted<NoTree>,
+    mode: Mode,
+    n: usize,
+    tx: u32,
+    ty: u32,
+    block: &mut [[f32; 3]],
+) {
+    let s = &scene.settings;
+    let (w, h) = (s.width, s.height);
+    let spp = s.spp.max(1);
+    let (cols, rows) = strata(spp);
+    let (x0, x1) = (tx * TILE, ((tx + 1) * TILE).min(w));
+    let (y0, y1) = (ty * TILE, ((ty + 1) * TILE).min(h));
+    // Per pixel of the tile (row-major in its block), the running sum of its samples.
+    let mut acc = [[0.0f64; 3]; (TILE * TILE) as usize];
+    // The samples waiting to be traced: their pixel's slot, wavelengths and camera ray
+    // (none where the projection does not cover the sample).
+    let mut slots = [0usize; PACKET_LANES];
+    let mut wls = [packet::<L>(mode, n, 0.5, s.wavelength_sampling); PACKET_LANES];
+    let mut cmfs = [[[0.0; 3]; L]; PACKET_LANES];
+    let mut rays = [Ray::new(Default::default(), Default::default()); PACKET_LANES];
+    let mut mask = 0u32;
+    let mut count = 0usize;
+    #[allow(clippy::too_many_arguments)]
+    fn flush<const L: usize>(
+        scene: &Scene,
+        pk: &Packets,
+        tracer: &mut Whitted<NoTree>,
+        acc: &mut [[f64; 3]],
+        slots: &[usize; PACKET_LANES],
+        wls: &[SampledWavelengths<L>; PACKET_LANES],
+        cmfs: &[[[f64; 3]; L]; PACKET_LANES],
+        rays: &[Ray; PACKET_LANES],
+        mask: u32,
+        count: usize,
+    ) {
+        let l = if mask != 0 {
+            tracer.radiance_packet(pk, rays, mask, wls)
+        } else {
+            [crate::spectrum::SampledSpectrum::zero(); PACKET_LANES]
+        };
+        for k in 0..count {
+            let rgb = if mask & (1 << k) != 0 {
+                to_linear_srgb_with(&wls[k], &l[k], &cmfs[k])
+            } else {
+                to_linear_srgb_with(&wls[k], &scene.settings.background.sample(&wls[k]), &cmfs[k])
+            };
+            for c in 0..3 {
+                acc[slots[k]][c] += rgb[c];
+            }
+        }
+    }
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let slot = ((y - y0) * TILE + (x - x0)) as usize;
+            let index = (y as u64) * (w as u64) + x as u64;
+            let mut rng = Rng::for_pixel(s.seed, index);
+            let mut hero_rng = Rng::for_pixel(s.seed ^ HERO_STREAM, index);
+            let u0 = rng.next_f64();
+            for k in 0..spp {
+                let (jx, jy) = if s.spp <= 1 { (0.5, 0.5) } else { (rng.next_f64(), rng.next_f64()) };
+                let (cx, cy) = (k % cols, k / cols);
+                let px = x as f64 + (cx as f64 + jx) / cols as f64;
+                let py = y as f64 + (cy as f64 + jy) / rows as f64;
+                let u = match s.wavelength_sampling.placement {
+                    Placement::Hero if mode == Mode::Spectral => hero_rng.next_f64(),
+                    _ => (u0 + k as f64 / spp as f64).fract(),
+                };
+                repacket(&mut wls[count], &mut cmfs[count], mode, n, u, s.wavelength_sampling);
+                slots[count] = slot;
+                if let Some(ray) = scene.camera.ray(px, py, w, h) {
+                    rays[count] = ray;
+                    mask |= 1 << count;
+                }
+                count += 1;
+                if count == PACKET_LANES {
+                    flush(scene, pk, tracer, &mut acc, &slots, &wls, &cmfs, &rays, mask, count);
+                    (mask, count) = (0, 0);
+                }
+            }
+        }
+    }
+    flush(scene, pk, tracer, &mut acc, &slots, &wls, &cmfs, &rays, mask, count);
+    let inv = 1.0 / spp as f64;
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let slot = ((y - y0) * TILE + (x - x0)) as usize;
+            block[slot] = acc[slot].map(|v| {
+                let v = v * inv;
+                if v.is_finite() {
+                    v as f32
+                } else {
+                    0.0
+                }
+            });
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -312,7 +433,7 @@ mod tests {
         (sc.settings.width, sc.settings.height, sc.settings.spp) = (w, h, 1);
         sc.settings.mode = RenderMode::Rgb;
         for threads in [1, 2] {
-            let out = render(&sc, &RenderOptions { threads: Some(threads), progress: false });
+            let out = render(&sc, &RenderOptions { threads: Some(threads), progress: false, single_rays: false });
             assert_eq!((out.image.width, out.image.height, out.mode), (w, h, Mode::Rgb));
             let wl = SampledWavelengths::<3>::rgb();
             let mut tracer = Whitted::new(&sc, NoTree);

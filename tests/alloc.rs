@@ -103,7 +103,7 @@ fn rays_do_not_allocate_and_renders_allocate_per_tile() {
     // Per render: allocations grow with the tiles (rayon's jobs), not
     // with the rays. 4× the pixels adds 12 tiles of 16×16 and some 20 000 rays here.
     let mut sc = load("dispersion.toml");
-    let opts = RenderOptions { threads: Some(1), progress: false };
+    let opts = RenderOptions { threads: Some(1), progress: false, single_rays: false };
     let mut allocs = |w: u32, h: u32| {
         sc.settings.width = w;
         sc.settings.height = h;

@@ -3,4 +3,6 @@ pub mod ray_tree;
 pub mod whitted;
 
 pub use ray_tree::{NoTree, RayKind, RayTreeSink, Recorder};
-pub use whitted::{trace_stack_bytes, MediumStack, Whitted, WhittedOptions, MAX_DEPTH};
+pub use whitted::{
+    trace_stack_bytes, MediumStack, Packets, Whitted, WhittedOptions, MAX_DEPTH, PACKET_LANES, PACKET_MAX_DEPTH,
+};

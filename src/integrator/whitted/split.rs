@@ -38,7 +38,7 @@ fn pos(x: f64) -> f64 {
 
 /// Lanes of `mask`, lowest first.
 #[inline]
-fn lanes(mut mask: u64) -> impl Iterator<Item = usize> {
+pub(super) fn lanes(mut mask: u64) -> impl Iterator<Item = usize> {
     std::iter::from_fn(move || {
         (mask != 0).then(|| {
             let i = mask.trailing_zeros() as usize;
