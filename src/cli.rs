@@ -418,7 +418,10 @@ pub fn run(cli: Cli) -> Result<()> {
             });
             overrides.apply(&mut sc)?;
             let progress = !quiet && std::io::stderr().is_terminal();
-            let out = render::try_render(&sc, &RenderOptions { threads: threads.map(|t| t as usize), progress, single_rays: false })?;
+            let out = render::try_render(
+                &sc,
+                &RenderOptions { threads: threads.map(|t| t as usize), progress, single_rays: false },
+            )?;
             out.image.write(&output)?;
             if stats {
                 let s = &out.stats;

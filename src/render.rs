@@ -11,8 +11,8 @@
 
 use crate::film::Image;
 use crate::integrator::{NoTree, Packets, Whitted, PACKET_LANES};
-use crate::math::Ray;
 use crate::math::fp;
+use crate::math::Ray;
 use crate::sampling::{strata, Rng};
 use crate::scene::{RenderMode, Scene, Stats};
 use crate::spectrum::{Mode, Placement, SampledWavelengths, WavelengthSampling};
@@ -420,6 +420,40 @@ mod tests {
         }
         assert_eq!(packet_width(Mode::Spectral, 200), 64);
         assert_eq!(packet_width(Mode::Rgb, 8), 3);
+    }
+
+    /// Pixel packets change no bit of an image and no ray count: the peers' Scene A
+    /// (glass over a checkerboard, opaque shadows) and whitted1980 (transparent shadows)
+    /// in RGB and in spectral mode, at 1, 3 and 16 samples per pixel (packets across
+    /// pixels, partial packets, two packets a pixel), with 5 stratified and 4 hero
+    /// wavelengths, on one and two threads; and the packets are used for them.
+    #[test]
+    fn pixel_packets_render_the_same_bits_as_single_rays() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        for (file, spp, mode, n, hero) in [
+            ("scenes/peers/scene_a.toml", 16, RenderMode::Rgb, 3, false),
+            ("scenes/peers/scene_a.toml", 3, RenderMode::Spectral, 5, false),
+            ("scenes/whitted1980.toml", 1, RenderMode::Rgb, 3, false),
+            ("scenes/whitted1980.toml", 3, RenderMode::Spectral, 4, true),
+        ] {
+            let mut sc = crate::loader::load(&dir.join(file)).unwrap();
+            (sc.settings.width, sc.settings.height, sc.settings.spp, sc.settings.mode) = (45, 29, spp, mode);
+            sc.settings.wavelengths = n;
+            if hero {
+                sc.settings.wavelength_sampling.placement = Placement::Hero;
+            }
+            let lanes = packet_width(resolve_mode(&sc), n);
+            assert!(Packets::new(&sc, lanes).is_some(), "{file}: packets cover it");
+            for threads in [1, 2] {
+                let opts = |single_rays| RenderOptions { threads: Some(threads), progress: false, single_rays };
+                let (a, b) = (render(&sc, &opts(false)), render(&sc, &opts(true)));
+                let bits = |o: &RenderOutput| o.image.pixels.iter().map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
+                assert_eq!(bits(&a), bits(&b), "{file} {mode:?} {spp} spp, {threads} threads");
+                let rays = |s: &Stats| (s.primary, s.shadow, s.reflected, s.refracted);
+                assert_eq!(rays(&a.stats), rays(&b.stats), "{file}");
+                assert!(a.stats.reflected > 0 && a.stats.refracted > 0, "{file}: secondary rays traced");
+            }
+        }
     }
 
     /// Every pixel of a one-sample RGB render is the radiance of the camera ray through

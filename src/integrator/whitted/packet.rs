@@ -118,7 +118,10 @@ impl Packets {
         if lanes > PACKET_MAX_WAVELENGTHS || !scene.bvh.is_flat() || scene.settings.max_depth > PACKET_MAX_DEPTH {
             return None;
         }
-        if scene.materials.iter().any(|m| m.ior.is_dispersive() || !m.ior.n(crate::optics::ior::LAMBDA_D_NM).is_finite())
+        if scene
+            .materials
+            .iter()
+            .any(|m| m.ior.is_dispersive() || !m.ior.n(crate::optics::ior::LAMBDA_D_NM).is_finite())
         {
             return None;
         }
@@ -170,13 +173,25 @@ impl Packets {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512vl,avx512dq")]
-    unsafe fn nearest_avx512(&self, rays: &[Ray; K], mask: Mask, skip: &[u32; K], out: &mut [Option<SceneHit>; K]) -> u64 {
+    unsafe fn nearest_avx512(
+        &self,
+        rays: &[Ray; K],
+        mask: Mask,
+        skip: &[u32; K],
+        out: &mut [Option<SceneHit>; K],
+    ) -> u64 {
         self.nearest_lanes(rays, mask, skip, out)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn nearest_avx2(&self, rays: &[Ray; K], mask: Mask, skip: &[u32; K], out: &mut [Option<SceneHit>; K]) -> u64 {
+    unsafe fn nearest_avx2(
+        &self,
+        rays: &[Ray; K],
+        mask: Mask,
+        skip: &[u32; K],
+        out: &mut [Option<SceneHit>; K],
+    ) -> u64 {
         self.nearest_lanes(rays, mask, skip, out)
     }
 
@@ -219,7 +234,8 @@ impl Packets {
             }
         }
         for i in lanes(u64::from(mask)) {
-            out[i] = (obj[i] != u32::MAX).then(|| SceneHit { hit: Hit { t: t[i], uv: [0.0; 2], prim: prim[i] }, object: obj[i] });
+            out[i] = (obj[i] != u32::MAX)
+                .then(|| SceneHit { hit: Hit { t: t[i], uv: [0.0; 2], prim: prim[i] }, object: obj[i] });
         }
         tests
     }
@@ -363,7 +379,14 @@ fn to_object_space(m: &Transform, s: &Soa) -> Soa {
 /// is parallel to a slab (1/d infinite) is answered by `AaBox::intersect` itself, from
 /// the world ray `rays[i]` taken to object space by `m`.
 #[inline(always)]
-fn aabox(b: &AaBox, s: &Soa, t_max: &[f64; K], rays: &[Ray; K], want: Mask, m: Option<&Arc<Transform>>) -> (Mask, [f64; K], [u32; K]) {
+fn aabox(
+    b: &AaBox,
+    s: &Soa,
+    t_max: &[f64; K],
+    rays: &[Ray; K],
+    want: Mask,
+    m: Option<&Arc<Transform>>,
+) -> (Mask, [f64; K], [u32; K]) {
     let (lo, hi) = (b.min.to_array(), b.max.to_array());
     let mut hit: Mask = 0;
     let mut parallel: Mask = 0;
@@ -379,8 +402,11 @@ fn aabox(b: &AaBox, s: &Soa, t_max: &[f64; K], rays: &[Ray; K], want: Mask, m: O
             flat |= inv.is_infinite();
             let ta = (lo[a] - s.o[a][i]) * inv;
             let tb = (hi[a] - s.o[a][i]) * inv;
-            let (near, far, fnear, ffar) =
-                if ta <= tb { (ta, tb, 2 * a as u32, 2 * a as u32 + 1) } else { (tb, ta, 2 * a as u32 + 1, 2 * a as u32) };
+            let (near, far, fnear, ffar) = if ta <= tb {
+                (ta, tb, 2 * a as u32, 2 * a as u32 + 1)
+            } else {
+                (tb, ta, 2 * a as u32 + 1, 2 * a as u32)
+            };
             if near > t0 {
                 (t0, f0) = (near, fnear);
             }
@@ -390,7 +416,8 @@ fn aabox(b: &AaBox, s: &Soa, t_max: &[f64; K], rays: &[Ray; K], want: Mask, m: O
         }
         let h0 = t0 > T_HIT_MIN && t0 < t_max[i];
         let h1 = t1 > T_HIT_MIN && t1 < t_max[i];
-        hit |= Mask::from(!(t0 > t1) && (h0 || h1)) << i;
+        let empty = t0 > t1;
+        hit |= Mask::from(!empty && (h0 || h1)) << i;
         parallel |= Mask::from(flat) << i;
         out[i] = if h0 { t0 } else { t1 };
         face[i] = if h0 { f0 } else { f1 };
@@ -574,7 +601,8 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                     }
                 }
                 for i in lanes(u64::from(cast)) {
-                    if !(through[i].max_in(wls[i].mask) <= 0.0) {
+                    // `shade`'s "not blocked": `max_in` is never NaN.
+                    if through[i].max_in(wls[i].mask) > 0.0 {
                         l[i] += unblocked[i] * through[i];
                     }
                 }
@@ -671,5 +699,115 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             l[i] += kt[i] * lt[i];
         }
         l
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::Rng;
+    use crate::scene::Stats;
+    use std::path::Path;
+
+    /// A sphere, the floor, an untransformed box and a turned, scaled box touching the
+    /// floor (faces at the plane's distance: ties), all tested in order.
+    const SCENE: &str = r#"
+[camera]
+eye = [0, 1, 6]
+look_at = [0, 0, 0]
+[[object]]
+shape = "sphere"
+center = [-1.1, 1.0, 0.0]
+radius = 1.0
+[[object]]
+shape = "plane"
+normal = [0.0, 1.0, 0.0]
+offset = 0.0
+[[object]]
+shape = "box"
+min = [0.5, 0.0, 0.5]
+max = [1.5, 1.0, 1.5]
+[[object]]
+shape = "box"
+min = [-0.75, -0.75, -0.75]
+max = [0.75, 0.75, 0.75]
+transform = [{ scale = [1.0, 2.0, 0.5] }, { rotate = [0, 1, 0, 30] }, { translate = [1.3, 1.5, -0.6] }]
+"#;
+
+    /// The kernels answer every lane as the scene's one-ray queries do, bit for bit: the
+    /// nearest object, distance and face, and whether a segment is blocked, on rays from
+    /// everywhere (inside the objects, on the floor, far away), towards the objects' rims
+    /// and along the axes (parallel to box faces, where the box kernel hands the lane to
+    /// `AaBox::intersect`), with skipped objects and partial masks.
+    #[test]
+    fn the_kernels_answer_each_lane_as_the_one_ray_queries() {
+        let scene = crate::loader::load_str(SCENE, "t.toml", Path::new(".")).unwrap();
+        let pk = Packets::new(&scene, 3).expect("the kernels cover the scene");
+        assert_eq!(pk.kernels.len(), 4);
+        let isas = [Isa::Base, Isa::detect()];
+        let mut rng = Rng::for_pixel(7, 0);
+        let mut u = |a: f64, b: f64| a + (b - a) * rng.next_f64();
+        let (mut hits, mut blocked, mut parallel) = (0, 0, 0);
+        for round in 0..4000 {
+            let mut rays = [Ray::new(Vec3::ZERO, Vec3::X); K];
+            let mut skip = [u32::MAX; K];
+            let mut t_max = [f64::INFINITY; K];
+            for i in 0..K {
+                let o = Vec3::new(u(-3.0, 3.0), u(-0.5, 3.0), u(-3.0, 3.0));
+                let target = Vec3::new(u(-2.5, 2.5), u(-0.2, 2.5), u(-2.0, 2.0));
+                let mut d = (target - o).normalize();
+                if (round + i) % 5 == 0 {
+                    // Along an axis: parallel to the untransformed box's faces.
+                    d = [Vec3::X, -Vec3::Y, Vec3::Z, -Vec3::X][(round + i) % 4];
+                    parallel += 1;
+                }
+                rays[i] = Ray::new(o, d);
+                if (round + i) % 3 == 0 {
+                    skip[i] = ((round + i) % 4) as u32;
+                }
+                if (round + i) % 2 == 0 {
+                    t_max[i] = u(0.1, 6.0);
+                }
+            }
+            let mask = if round % 7 == 0 { 0b1011_0110 } else { (1 << K) - 1 };
+            for isa in isas {
+                let pk = Packets { isa, ..pk.clone() };
+                let mut got = [None; K];
+                pk.nearest(&rays, mask, &skip, &mut got);
+                let (occl, _) = pk.occluded(&rays, mask, &t_max, &skip);
+                for i in lanes(u64::from(mask)) {
+                    let want = scene.intersect_skipping(&rays[i], f64::INFINITY, skip[i], &mut Stats::default());
+                    assert_eq!(got[i], want, "{isa:?} lane {i} {:?} skip {}", rays[i], skip[i]);
+                    let mut hint = u32::MAX;
+                    let want = scene.occluded_hinted(&rays[i], t_max[i], &mut hint, skip[i], &mut Stats::default());
+                    assert_eq!(occl & (1 << i) != 0, want, "{isa:?} lane {i} {:?} to {}", rays[i], t_max[i]);
+                    hits += usize::from(got[i].is_some());
+                    blocked += usize::from(want);
+                }
+                assert_eq!(occl & !mask, 0);
+            }
+        }
+        // Most rays hit something, and the segments are blocked and clear in about equal
+        // measure, so neither answer can pass unseen.
+        assert!(
+            hits > 30_000 && blocked > 10_000 && blocked < 50_000 && parallel > 5000,
+            "{hits} {blocked} {parallel}"
+        );
+    }
+
+    /// Scenes the kernels do not cover trace one ray at a time.
+    #[test]
+    fn packets_only_where_the_kernels_cover_the_scene() {
+        let load = |extra: &str| crate::loader::load_str(&format!("{SCENE}{extra}"), "t.toml", Path::new(".")).unwrap();
+        assert!(Packets::new(&load(""), 8).is_some());
+        assert!(Packets::new(&load(""), 16).is_none(), "wider than PACKET_MAX_WAVELENGTHS");
+        let torus = "[[object]]\nshape = \"torus\"\nmajor_radius = 1.0\nminor_radius = 0.2\n";
+        assert!(Packets::new(&load(torus), 3).is_none(), "a shape without a kernel");
+        let sphere = "[[object]]\nshape = \"sphere\"\ncenter = [3, 1, 0]\nradius = 0.5\n";
+        assert!(!load(sphere).bvh.is_flat() && Packets::new(&load(sphere), 3).is_none(), "five objects: a BVH");
+        let glass = "[materials.g]\ntransmit = 1.0\nior = { cauchy = { a = 1.6, b = 0.04 } }\n";
+        let disp = SCENE.replace("radius = 1.0\n", "radius = 1.0\nmaterial = \"g\"\n");
+        let sc = crate::loader::load_str(&format!("{disp}{glass}"), "t.toml", Path::new(".")).unwrap();
+        assert!(Packets::new(&sc, 3).is_none(), "a dispersive index");
     }
 }
