@@ -9,6 +9,7 @@
 //! Every pixel draws from its own random stream (seed, pixel index), so the image is the
 //! same bytes whatever the number of threads.
 
+use crate::camera::Camera;
 use crate::film::Image;
 use crate::integrator::{NoTree, Packets, Whitted, PACKET_LANES};
 use crate::math::fp;
@@ -319,8 +320,26 @@ fn render_tile_packets<const L: usize>(
     let mut wls = [packet::<L>(mode, n, 0.5, s.wavelength_sampling); PACKET_LANES];
     let mut cmfs = [[[0.0; 3]; L]; PACKET_LANES];
     let mut rays = [Ray::new(Default::default(), Default::default()); PACKET_LANES];
-    let mut mask = 0u32;
+    let (mut xs, mut ys) = ([0.0; PACKET_LANES], [0.0; PACKET_LANES]);
+    let mut mask;
     let mut count = 0usize;
+    // The camera rays of the first `count` samples, and the lanes that have one.
+    let camera_rays =
+        |xs: &[f64; PACKET_LANES], ys: &[f64; PACKET_LANES], count: usize, rays: &mut [Ray; PACKET_LANES]| {
+            let all = (1u32 << count) - 1;
+            if let Camera::Pinhole(c) = &scene.camera {
+                pk.pinhole_rays(c, xs, ys, w, h, rays);
+                return all;
+            }
+            let mut mask = 0;
+            for k in 0..count {
+                if let Some(ray) = scene.camera.ray(xs[k], ys[k], w, h) {
+                    rays[k] = ray;
+                    mask |= 1 << k;
+                }
+            }
+            mask
+        };
     #[allow(clippy::too_many_arguments)]
     fn flush<const L: usize>(
         scene: &Scene,
@@ -368,18 +387,17 @@ fn render_tile_packets<const L: usize>(
                 };
                 repacket(&mut wls[count], &mut cmfs[count], mode, n, u, s.wavelength_sampling);
                 slots[count] = slot;
-                if let Some(ray) = scene.camera.ray(px, py, w, h) {
-                    rays[count] = ray;
-                    mask |= 1 << count;
-                }
+                (xs[count], ys[count]) = (px, py);
                 count += 1;
                 if count == PACKET_LANES {
+                    mask = camera_rays(&xs, &ys, count, &mut rays);
                     flush(scene, pk, tracer, &mut acc, &slots, &wls, &cmfs, &rays, mask, count);
-                    (mask, count) = (0, 0);
+                    count = 0;
                 }
             }
         }
     }
+    mask = camera_rays(&xs, &ys, count, &mut rays);
     flush(scene, pk, tracer, &mut acc, &slots, &wls, &cmfs, &rays, mask, count);
     let inv = 1.0 / spp as f64;
     for y in y0..y1 {

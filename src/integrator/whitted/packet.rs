@@ -23,17 +23,18 @@
 
 use super::split::lanes;
 use super::{fresnel_refract, MediumStack, Whitted};
+use crate::camera::Pinhole;
 use crate::integrator::ray_tree::{NodeId, RayKind, RayTreeSink};
-use crate::material::phong_factors;
 use crate::math::fp::{PARALLEL_EPS, SPHERE_REJECT_REL, T_HIT_MIN};
 use crate::math::transform::Transform;
 use crate::math::{fp, Ray, Vec3};
 use crate::optics::snell;
+use crate::scene::light::{Falloff, Light};
 use crate::scene::{Scene, SceneHit, SurfaceInteraction};
 use crate::shapes::boxes::AaBox;
 use crate::shapes::sphere::SphereAlgorithm;
 use crate::shapes::{Hit, Shape};
-use crate::spectrum::{SampledSpectrum, SampledWavelengths};
+use crate::spectrum::{Mode, SampledSpectrum, SampledWavelengths};
 use std::sync::Arc;
 
 /// Rays per packet: eight f64 lanes fill an AVX-512 register.
@@ -45,7 +46,7 @@ pub const PACKET_MAX_DEPTH: u32 = 256;
 
 /// Packets of at most this many rays ask the scene's one-ray queries instead of the
 /// kernels, which test all K lanes whatever the mask (callgrind, the peers' Scene A).
-const SCALAR_MAX_LANES: u32 = 2;
+const SCALAR_MAX_LANES: u32 = 1;
 
 /// Widest wavelength packet traced in pixel packets: a level of the recursion holds a
 /// dozen spectra per ray, K·L values each.
@@ -61,8 +62,10 @@ enum Kernel {
     Sphere { c: [f64; 3], r: f64 },
     /// An untransformed plane n·p = offset.
     Plane { n: [f64; 3], offset: f64 },
-    /// A box, in object space under `to_object` (the world → object map) when transformed.
-    Box { b: AaBox, to_object: Option<Arc<Transform>> },
+    /// A box, in object space under `to_object` (the world → object map) when transformed,
+    /// with the world sphere enclosing it (`Scene::enclosing`), if any: rays that certainly
+    /// miss the sphere miss the box.
+    Box { b: AaBox, to_object: Option<Arc<Transform>>, enclosing: Option<([f64; 3], f64)> },
 }
 
 /// Which compiled version of the kernels the machine runs.
@@ -107,6 +110,21 @@ impl Soa {
         }
         s
     }
+
+    /// K rays at the origin with no direction.
+    #[inline(always)]
+    fn zero() -> Self {
+        Soa { o: [[0.0; K]; 3], d: [[0.0; K]; 3] }
+    }
+
+    /// The ray of lane `i`.
+    #[inline(always)]
+    fn ray(&self, i: usize) -> Ray {
+        Ray::new(
+            Vec3::new(self.o[0][i], self.o[1][i], self.o[2][i]),
+            Vec3::new(self.d[0][i], self.d[1][i], self.d[2][i]),
+        )
+    }
 }
 
 impl Packets {
@@ -133,7 +151,15 @@ impl Packets {
                     Kernel::Sphere { c: s.center.to_array(), r: s.radius }
                 }
                 (Shape::Plane(p), None) => Kernel::Plane { n: p.normal.to_array(), offset: p.offset },
-                (Shape::Box(b), t) => Kernel::Box { b: *b, to_object: t.clone() },
+                (Shape::Box(b), t) => Kernel::Box {
+                    b: *b,
+                    to_object: t.clone(),
+                    enclosing: scene
+                        .enclosing
+                        .get(i as usize)
+                        .and_then(|e| e.as_ref())
+                        .map(|e| (e.center.to_array(), e.radius)),
+                },
                 _ => return None,
             };
             kernels.push((i, k));
@@ -156,11 +182,11 @@ impl Packets {
         }
     }
 
-    /// Per lane of `mask`, whether anything lies on the ray before `t_max[i]` (object
+    /// Per lane of `mask`, whether anything lies on ray i of `rays` before `t_max[i]` (object
     /// `skip[i]` not tested): what `Scene::occluded_hinted` answers. Returns the blocked
     /// lanes and the tests made.
     #[inline]
-    fn occluded(&self, rays: &[Ray; K], mask: Mask, t_max: &[f64; K], skip: &[u32; K]) -> (Mask, u64) {
+    fn occluded(&self, rays: &Soa, mask: Mask, t_max: &[f64; K], skip: &[u32; K]) -> (Mask, u64) {
         match self.isa {
             // SAFETY: as in `nearest`.
             #[cfg(target_arch = "x86_64")]
@@ -197,13 +223,13 @@ impl Packets {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512vl,avx512dq")]
-    unsafe fn occluded_avx512(&self, rays: &[Ray; K], mask: Mask, t_max: &[f64; K], skip: &[u32; K]) -> (Mask, u64) {
+    unsafe fn occluded_avx512(&self, rays: &Soa, mask: Mask, t_max: &[f64; K], skip: &[u32; K]) -> (Mask, u64) {
         self.occluded_lanes(rays, mask, t_max, skip)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn occluded_avx2(&self, rays: &[Ray; K], mask: Mask, t_max: &[f64; K], skip: &[u32; K]) -> (Mask, u64) {
+    unsafe fn occluded_avx2(&self, rays: &Soa, mask: Mask, t_max: &[f64; K], skip: &[u32; K]) -> (Mask, u64) {
         self.occluded_lanes(rays, mask, t_max, skip)
     }
 
@@ -224,7 +250,7 @@ impl Packets {
                 continue;
             }
             tests += u64::from(want.count_ones());
-            let (hit, th, face) = test(k, &s, &t, rays, want);
+            let (hit, th, face) = test(k, &s, &t, want);
             for i in 0..K {
                 if want & hit & (1 << i) != 0 {
                     t[i] = th[i];
@@ -242,8 +268,7 @@ impl Packets {
 
     /// `occluded`, written lane-wise for the compiler to vectorise.
     #[inline(always)]
-    fn occluded_lanes(&self, rays: &[Ray; K], mask: Mask, t_max: &[f64; K], skip: &[u32; K]) -> (Mask, u64) {
-        let s = Soa::new(rays, mask);
+    fn occluded_lanes(&self, s: &Soa, mask: Mask, t_max: &[f64; K], skip: &[u32; K]) -> (Mask, u64) {
         let mut blocked: Mask = 0;
         let mut tests = 0u64;
         for &(id, ref k) in &self.kernels {
@@ -255,7 +280,7 @@ impl Packets {
                 continue;
             }
             tests += u64::from(want.count_ones());
-            let (hit, _, _) = test(k, &s, t_max, rays, want);
+            let (hit, _, _) = test(k, s, t_max, want);
             blocked |= hit & want;
         }
         (blocked, tests)
@@ -283,9 +308,12 @@ impl Isa {
 /// The lanes of `want` whose ray hits kernel `k` in (T_HIT_MIN, t_max[i]), with the
 /// distance and the face (boxes; 0 for the others) of each.
 #[inline(always)]
-fn test(k: &Kernel, s: &Soa, t_max: &[f64; K], rays: &[Ray; K], want: Mask) -> (Mask, [f64; K], [u32; K]) {
+fn test(k: &Kernel, s: &Soa, t_max: &[f64; K], want: Mask) -> (Mask, [f64; K], [u32; K]) {
     match k {
         Kernel::Sphere { c, r } => {
+            if want & !certain_miss(*c, *r, s) == 0 {
+                return (0, [0.0; K], [0; K]);
+            }
             let (h, t) = sphere(*c, *r, s, t_max);
             (h, t, [0; K])
         }
@@ -293,14 +321,33 @@ fn test(k: &Kernel, s: &Soa, t_max: &[f64; K], rays: &[Ray; K], want: Mask) -> (
             let (h, t) = plane(*n, *offset, s, t_max);
             (h, t, [0; K])
         }
-        Kernel::Box { b, to_object } => match to_object {
-            None => aabox(b, s, t_max, rays, want, None),
+        Kernel::Box { b, to_object, enclosing } => match to_object {
+            _ if enclosing.is_some_and(|(c, r)| want & !certain_miss(c, r, s) == 0) => (0, [0.0; K], [0; K]),
+            None => aabox(b, s, t_max, s, want, None),
             Some(m) => {
                 let local = to_object_space(m, s);
-                aabox(b, &local, t_max, rays, want, Some(m))
+                aabox(b, &local, t_max, s, want, Some(m))
             }
         },
     }
+}
+
+/// The lanes whose ray certainly misses the sphere (c, r): `Sphere::certain_miss`
+/// lane-wise, no square root or division. Only decides whether a kernel runs at all.
+#[inline(always)]
+fn certain_miss(c: [f64; 3], r: f64, s: &Soa) -> Mask {
+    let mut miss: Mask = 0;
+    for i in 0..K {
+        let (dx, dy, dz) = (s.d[0][i], s.d[1][i], s.d[2][i]);
+        let (ocx, ocy, ocz) = (c[0] - s.o[0][i], c[1] - s.o[1][i], c[2] - s.o[2][i]);
+        let r2 = r * r;
+        let l2 = ocx * ocx + ocy * ocy + ocz * ocz;
+        let b = ocx * dx + ocy * dy + ocz * dz;
+        let dd = dx * dx + dy * dy + dz * dz;
+        let m = (b < 0.0 && l2 > r2) || b * b - dd * (l2 - r2) < -SPHERE_REJECT_REL * dd * (l2 + r2);
+        miss |= Mask::from(m) << i;
+    }
+    miss
 }
 
 /// `Sphere::intersect` (geometric) lane-wise: `certain_miss`, then `geometric_precise`,
@@ -377,13 +424,13 @@ fn to_object_space(m: &Transform, s: &Soa) -> Soa {
 
 /// `AaBox::intersect` lane-wise on rays `s` (in the box's space); a lane whose direction
 /// is parallel to a slab (1/d infinite) is answered by `AaBox::intersect` itself, from
-/// the world ray `rays[i]` taken to object space by `m`.
+/// the world ray of lane i of `world` taken to object space by `m`.
 #[inline(always)]
 fn aabox(
     b: &AaBox,
     s: &Soa,
     t_max: &[f64; K],
-    rays: &[Ray; K],
+    world: &Soa,
     want: Mask,
     m: Option<&Arc<Transform>>,
 ) -> (Mask, [f64; K], [u32; K]) {
@@ -426,8 +473,8 @@ fn aabox(
     if parallel != 0 {
         for i in lanes(u64::from(parallel)) {
             let ray = match m {
-                Some(m) => m.ray_to_object(&rays[i]),
-                None => rays[i],
+                Some(m) => m.ray_to_object(&world.ray(i)),
+                None => world.ray(i),
             };
             hit &= !(1 << i);
             if let Some(h) = b.intersect(&ray, t_max[i]) {
@@ -438,6 +485,250 @@ fn aabox(
         }
     }
     (hit, out, face)
+}
+
+/// A light as the feeler kernel sees it.
+#[derive(Clone, Copy)]
+enum Source {
+    /// A point light at `pos`, falling off as 1/d² when `inverse_square`.
+    Point { pos: [f64; 3], inverse_square: bool },
+    /// A directional light: the unit direction towards it.
+    Far { to: [f64; 3] },
+}
+
+impl Source {
+    fn of(light: &Light) -> Self {
+        match light {
+            Light::Point { position, falloff, .. } => {
+                Source::Point { pos: position.to_array(), inverse_square: *falloff == Falloff::InverseSquare }
+            }
+            Light::Directional { direction, .. } => Source::Far { to: (-*direction).to_array() },
+        }
+    }
+}
+
+/// The Phong lanes of a packet's hits, by lane, as the feeler kernel reads them.
+struct Lit<const L: usize> {
+    /// Lanes lit by a Phong term (diffuse or specular colour).
+    lanes: Mask,
+    /// Hit points and their error bounds.
+    p: [[f64; K]; 3],
+    p_err: [f64; K],
+    /// Geometric and shading normals on the ray's side, and the direction to the viewer.
+    n: [[f64; K]; 3],
+    ns: [[f64; K]; 3],
+    v: [[f64; K]; 3],
+    /// The outward normal, and the lanes whose object a ray leaving it never meets again
+    /// (`Scene::never_returns`): always (`flat`) or when leaving outwards (`convex`).
+    out_n: [[f64; K]; 3],
+    flat: Mask,
+    convex: Mask,
+    /// Diffuse and specular colours, the ray's weight and the lanes' importance.
+    cd: [[f64; K]; L],
+    ks: [[f64; K]; L],
+    weight: [[f64; K]; L],
+    imp: [[f64; K]; L],
+    /// Per lane, its packet's wavelength mask.
+    wl_mask: [u64; K],
+    /// Lanes with a specular term, the whole exponents of those that have one
+    /// (`fp::whole_up_to`), and the others' shininess (`powf`).
+    spec: Mask,
+    whole: [u32; K],
+    powf: Mask,
+    shininess: [f64; K],
+}
+
+/// What the feeler kernel finds for one light.
+struct Feelers<const L: usize> {
+    /// Lanes that cast a feeler.
+    cast: Mask,
+    /// The feelers, and the distance to the light.
+    rays: Soa,
+    dist: [f64; K],
+    /// Lanes whose feeler cannot meet the lane's own object.
+    skip_own: Mask,
+    /// What the light adds where nothing blocks it.
+    unblocked: [[f64; K]; L],
+}
+
+/// `Whitted::shade`'s light loop body for one light, lane-wise: the light sample
+/// (`Light::sample`), the side test, `phong_factors` with `specular_power`, the
+/// unblocked contribution and the feeler cut, the feeler's origin
+/// (`fp::offset_origin_err`) and `never_returns`, the same operations in the same order.
+/// `e` is the light's emission per lane and channel.
+#[inline(always)]
+fn feelers_lanes<const L: usize>(lit: &Lit<L>, src: Source, e: &[[f64; K]; L], out: &mut Feelers<L>) {
+    let mut l = [[0.0; K]; 3];
+    let mut dist = [0.0; K];
+    let mut scale = [0.0; K];
+    match src {
+        Source::Point { pos, inverse_square } => {
+            for i in 0..K {
+                let (dx, dy, dz) = (pos[0] - lit.p[0][i], pos[1] - lit.p[1][i], pos[2] - lit.p[2][i]);
+                let dist2 = dx * dx + dy * dy + dz * dz;
+                let d = dist2.sqrt();
+                scale[i] = if inverse_square { 1.0 / dist2 } else { 1.0 };
+                (l[0][i], l[1][i], l[2][i]) = (dx / d, dy / d, dz / d);
+                dist[i] = d;
+            }
+        }
+        Source::Far { to } => {
+            for i in 0..K {
+                (l[0][i], l[1][i], l[2][i]) = (to[0], to[1], to[2]);
+                dist[i] = f64::INFINITY;
+                scale[i] = 1.0;
+            }
+        }
+    }
+    let mut front: Mask = 0;
+    let mut ndl = [0.0; K];
+    let mut rdv = [0.0; K];
+    for i in 0..K {
+        let (lx, ly, lz) = (l[0][i], l[1][i], l[2][i]);
+        let back = lit.n[0][i] * lx + lit.n[1][i] * ly + lit.n[2][i] * lz <= 0.0;
+        front |= Mask::from(!back) << i;
+        let (nx, ny, nz) = (lit.ns[0][i], lit.ns[1][i], lit.ns[2][i]);
+        let d = nx * lx + ny * ly + nz * lz;
+        let k = 2.0 * d;
+        let (rx, ry, rz) = (k * nx - lx, k * ny - ly, k * nz - lz);
+        ndl[i] = d;
+        rdv[i] = rx * lit.v[0][i] + ry * lit.v[1][i] + rz * lit.v[2][i];
+    }
+    // x^n by repeated squaring (`fp::powi_whole`), every lane's own n.
+    let mut pw = [1.0; K];
+    {
+        let mut a = rdv;
+        let mut n = lit.whole;
+        let top = n.iter().fold(0, |m, &v| m | v);
+        let mut bits = 32 - top.leading_zeros();
+        while bits > 0 {
+            for i in 0..K {
+                if n[i] & 1 != 0 {
+                    pw[i] *= a[i];
+                }
+                n[i] >>= 1;
+                a[i] *= a[i];
+            }
+            bits -= 1;
+        }
+    }
+    for i in lanes(u64::from(lit.powf & lit.spec & front)) {
+        pw[i] = rdv[i].powf(lit.shininess[i]);
+    }
+    out.cast = 0;
+    out.skip_own = 0;
+    for i in 0..K {
+        let spec = lit.spec & (1 << i) != 0;
+        let (fd, fs) = if spec {
+            if ndl[i] <= 0.0 {
+                (0.0, 0.0)
+            } else {
+                (ndl[i], if rdv[i] > 0.0 { pw[i] } else { 0.0 })
+            }
+        } else {
+            (ndl[i].max(0.0), 0.0)
+        };
+        let mut m = 0.0f64;
+        for c in 0..L {
+            let u = (lit.cd[c][i] * fd + lit.ks[c][i] * fs) * (e[c][i] * scale[i]);
+            out.unblocked[c][i] = u;
+            let v = if (lit.wl_mask[i] >> c) & 1 != 0 { u * lit.weight[c][i] * lit.imp[c][i] } else { 0.0 };
+            m = if v > m { v } else { m };
+        }
+        let keep = (lit.lanes & front & (1 << i) != 0) && m >= fp::FEELER_CUTOFF;
+        out.cast |= Mask::from(keep) << i;
+        // The origin pushed off the surface (`offset_origin_err`).
+        let (px, py, pz) = (lit.p[0][i], lit.p[1][i], lit.p[2][i]);
+        let big = |a: f64, b: f64| if a > b { a } else { b };
+        let pa = big(big(px.abs(), py.abs()), pz.abs());
+        let so = (fp::ORIGIN_OFFSET_REL * (1.0 + pa)).max(fp::P_ERR_OFFSET_FACTOR * lit.p_err[i]);
+        let (nx, ny, nz) = (lit.n[0][i], lit.n[1][i], lit.n[2][i]);
+        let (ox, oy, oz) = (nx * so, ny * so, nz * so);
+        let (lx, ly, lz) = (l[0][i], l[1][i], l[2][i]);
+        let below = lx * nx + ly * ny + lz * nz < 0.0;
+        out.rays.o[0][i] = if below { px - ox } else { px + ox };
+        out.rays.o[1][i] = if below { py - oy } else { py + oy };
+        out.rays.o[2][i] = if below { pz - oz } else { pz + oz };
+        (out.rays.d[0][i], out.rays.d[1][i], out.rays.d[2][i]) = (lx, ly, lz);
+        out.dist[i] = dist[i];
+        let leaves = lit.out_n[0][i] * lx + lit.out_n[1][i] * ly + lit.out_n[2][i] * lz > 0.0;
+        out.skip_own |= Mask::from(lit.flat & (1 << i) != 0 || (lit.convex & (1 << i) != 0 && leaves)) << i;
+    }
+}
+
+impl Packets {
+    /// `feelers_lanes`, in the machine's compiled version.
+    #[inline]
+    fn feelers<const L: usize>(&self, lit: &Lit<L>, src: Source, e: &[[f64; K]; L], out: &mut Feelers<L>) {
+        match self.isa {
+            // SAFETY: as in `nearest`.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => unsafe { feelers_avx512(lit, src, e, out) },
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => unsafe { feelers_avx2(lit, src, e, out) },
+            Isa::Base => feelers_lanes(lit, src, e, out),
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx512dq")]
+unsafe fn feelers_avx512<const L: usize>(lit: &Lit<L>, src: Source, e: &[[f64; K]; L], out: &mut Feelers<L>) {
+    feelers_lanes(lit, src, e, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn feelers_avx2<const L: usize>(lit: &Lit<L>, src: Source, e: &[[f64; K]; L], out: &mut Feelers<L>) {
+    feelers_lanes(lit, src, e, out)
+}
+
+/// `Pinhole::ray` lane-wise: the camera rays through pixel positions (x[i], y[i]) of a
+/// `width`×`height` image, the same operations in the same order (`View::to_world`,
+/// glam's `normalize`: the vector times 1/‖v‖).
+#[inline(always)]
+fn pinhole_lanes(cam: &Pinhole, x: &[f64; K], y: &[f64; K], width: u32, height: u32, out: &mut [Ray; K]) {
+    let (w, h) = (width as f64, height as f64);
+    let aspect = w / h;
+    let (r, up, f) = (cam.view.right.to_array(), cam.view.up.to_array(), cam.view.forward.to_array());
+    let mut d = [[0.0; K]; 3];
+    for i in 0..K {
+        let u = (2.0 * x[i] / w - 1.0) * cam.half_h * aspect;
+        let v = (1.0 - 2.0 * y[i] / h) * cam.half_h;
+        let (dx, dy, dz) =
+            (r[0] * u + up[0] * v + f[0] * 1.0, r[1] * u + up[1] * v + f[1] * 1.0, r[2] * u + up[2] * v + f[2] * 1.0);
+        let k = 1.0 / (dx * dx + dy * dy + dz * dz).sqrt();
+        (d[0][i], d[1][i], d[2][i]) = (dx * k, dy * k, dz * k);
+    }
+    for (i, ray) in out.iter_mut().enumerate() {
+        *ray = Ray::new(cam.view.eye, Vec3::new(d[0][i], d[1][i], d[2][i]));
+    }
+}
+
+impl Packets {
+    /// The pinhole camera's rays through (x[i], y[i]), every lane: `Pinhole::ray` each.
+    pub fn pinhole_rays(&self, cam: &Pinhole, x: &[f64; K], y: &[f64; K], width: u32, height: u32, out: &mut [Ray; K]) {
+        match self.isa {
+            // SAFETY: as in `nearest`.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => unsafe { pinhole_avx512(cam, x, y, width, height, out) },
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => unsafe { pinhole_avx2(cam, x, y, width, height, out) },
+            Isa::Base => pinhole_lanes(cam, x, y, width, height, out),
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx512dq")]
+unsafe fn pinhole_avx512(cam: &Pinhole, x: &[f64; K], y: &[f64; K], width: u32, height: u32, out: &mut [Ray; K]) {
+    pinhole_lanes(cam, x, y, width, height, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn pinhole_avx2(cam: &Pinhole, x: &[f64; K], y: &[f64; K], width: u32, height: u32, out: &mut [Ray; K]) {
+    pinhole_lanes(cam, x, y, width, height, out)
 }
 
 impl<S: RayTreeSink> Whitted<'_, S> {
@@ -453,6 +744,84 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         let weight = [SampledSpectrum::splat(1.0); K];
         let media = [MediumStack::default(); K];
         self.trace_packet(pk, rays, mask, wls, RayKind::Primary, 0, &weight, &media, &[u32::MAX; K])
+    }
+
+    /// The `Lit` record of lanes `phong` of a packet's hits.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn lit<const L: usize>(
+        &self,
+        phong: Mask,
+        sis: &[SurfaceInteraction; K],
+        nv: &[Vec3; K],
+        nsv: &[Vec3; K],
+        dv: &[Vec3; K],
+        cdv: &[SampledSpectrum<L>; K],
+        weight: &[SampledSpectrum<L>; K],
+        wls: &[SampledWavelengths<L>; K],
+    ) -> Lit<L> {
+        let scene = self.scene;
+        let z3 = [[0.0; K]; 3];
+        let zl = [[0.0; K]; L];
+        let mut lit = Lit {
+            lanes: phong,
+            p: z3,
+            p_err: [0.0; K],
+            n: z3,
+            ns: z3,
+            v: z3,
+            out_n: z3,
+            flat: 0,
+            convex: 0,
+            cd: zl,
+            ks: zl,
+            weight: zl,
+            imp: zl,
+            wl_mask: [0; K],
+            spec: 0,
+            whole: [0; K],
+            powf: 0,
+            shininess: [0.0; K],
+        };
+        for i in lanes(u64::from(phong)) {
+            let si = &sis[i];
+            let m = &scene.materials[si.material as usize];
+            let (p, n, ns, v, on) =
+                (si.p.to_array(), nv[i].to_array(), nsv[i].to_array(), (-dv[i]).to_array(), si.n.to_array());
+            for a in 0..3 {
+                lit.p[a][i] = p[a];
+                lit.n[a][i] = n[a];
+                lit.ns[a][i] = ns[a];
+                lit.v[a][i] = v[a];
+                lit.out_n[a][i] = on[a];
+            }
+            lit.p_err[i] = si.p_err;
+            match scene.objects[si.object as usize].shape {
+                Shape::Plane(_) | Shape::Polygon(_) | Shape::Triangle(_) | Shape::MeshTriangle(_) => lit.flat |= 1 << i,
+                Shape::Sphere(_) | Shape::Box(_) | Shape::Polyhedron(_) => lit.convex |= 1 << i,
+                _ => {}
+            }
+            let ks = m.specular.sample(&wls[i]);
+            let imp = wls[i].importance();
+            for c in 0..L {
+                lit.cd[c][i] = cdv[i][c];
+                lit.ks[c][i] = ks[c];
+                lit.weight[c][i] = weight[i][c];
+                lit.imp[c][i] = imp[c];
+            }
+            lit.wl_mask[i] = wls[i].mask;
+            if !m.specular.is_zero() {
+                lit.spec |= 1 << i;
+                match fp::whole_up_to(m.shininess, 4096) {
+                    Some(n) => lit.whole[i] = n,
+                    None => {
+                        lit.powf |= 1 << i;
+                        lit.shininess[i] = m.shininess;
+                    }
+                }
+            }
+        }
+        lit
     }
 
     /// `trace` for the rays of lanes `mask`, lane i with its weight, media and skipped
@@ -546,64 +915,59 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             phong |= Mask::from(!m.diffuse.is_zero() || !m.specular.is_zero()) << i;
         }
 
-        // Direct light: per light, the lanes' feelers cast together.
+        // Direct light: per light, the lanes' feelers found and cast together.
         if phong != 0 {
+            let lit = self.lit(phong, sis, &nv, &nsv, &dv, &cdv, weight, wls);
+            let uniform_wl = wls[0].mode == Mode::Rgb;
+            let mut f = Feelers { cast: 0, rays: Soa::zero(), dist: [0.0; K], skip_own: 0, unblocked: [[0.0; K]; L] };
+            let mut e = [[0.0; K]; L];
             for (li, light) in scene.lights.iter().enumerate() {
                 if light.emission().is_zero() {
                     continue;
                 }
-                let mut cast: Mask = 0;
-                let mut feelers = [Ray::new(Vec3::ZERO, Vec3::ZERO); K];
-                let mut t_max = [0.0; K];
-                let mut fskip = [u32::MAX; K];
-                let mut unblocked = [SampledSpectrum::zero(); K];
-                for i in lanes(u64::from(phong)) {
-                    let (si, wl) = (&sis[i], &wls[i]);
-                    let m = &scene.materials[si.material as usize];
-                    let ls = light.sample(si.p);
-                    if nv[i].dot(ls.to_light) <= 0.0 {
-                        continue;
+                if uniform_wl {
+                    let s = light.emission().sample(&wls[0]);
+                    for c in 0..L {
+                        e[c] = [s[c]; K];
                     }
-                    let (fd, fs) = if !m.specular.is_zero() {
-                        phong_factors(nsv[i], ls.to_light, -dv[i], m.shininess)
-                    } else {
-                        (nsv[i].dot(ls.to_light).max(0.0), 0.0)
-                    };
-                    let e = light.emission().sample(wl) * ls.scale;
-                    let u = (cdv[i] * fd + m.specular.sample(wl) * fs) * e;
-                    if (u * weight[i] * SampledSpectrum(wl.importance())).max_in(wl.mask) < fp::FEELER_CUTOFF {
-                        continue;
+                } else {
+                    for i in lanes(u64::from(phong)) {
+                        let s = light.emission().sample(&wls[i]);
+                        for c in 0..L {
+                            e[c][i] = s[c];
+                        }
                     }
-                    feelers[i] = Ray::new(si.spawn(nv[i], ls.to_light), ls.to_light);
-                    t_max[i] = ls.distance;
-                    fskip[i] = scene.skip_leaving(si.object, si.n, ls.to_light);
-                    unblocked[i] = u;
-                    cast |= 1 << i;
                 }
+                pk.feelers(&lit, Source::of(light), &e, &mut f);
+                let cast = f.cast;
                 if cast == 0 {
                     continue;
                 }
                 self.stats.shadow += u64::from(cast.count_ones());
-                let mut through = [SampledSpectrum::zero(); K];
-                if self.opts.transparent_shadows {
-                    for i in lanes(u64::from(cast)) {
-                        through[i] = self.shadow_transmittance(&feelers[i], t_max[i], &wls[i], media[i], li, fskip[i]);
+                let mut fskip = [u32::MAX; K];
+                for i in lanes(u64::from(f.skip_own & cast)) {
+                    fskip[i] = sis[i].object;
+                }
+                let unblocked = |i: usize| {
+                    let mut u = [0.0; L];
+                    for c in 0..L {
+                        u[c] = f.unblocked[c][i];
                     }
-                } else if cast.count_ones() <= SCALAR_MAX_LANES {
+                    SampledSpectrum(u)
+                };
+                if self.opts.transparent_shadows || cast.count_ones() <= SCALAR_MAX_LANES {
                     for i in lanes(u64::from(cast)) {
-                        through[i] = self.feeler_transmittance(&feelers[i], t_max[i], &wls[i], media[i], li, fskip[i]);
+                        let t = self.feeler_transmittance(&f.rays.ray(i), f.dist[i], &wls[i], media[i], li, fskip[i]);
+                        // `shade`'s "not blocked": `max_in` is never NaN.
+                        if t.max_in(wls[i].mask) > 0.0 {
+                            l[i] += unblocked(i) * t;
+                        }
                     }
                 } else {
-                    let (blocked, tests) = pk.occluded(&feelers, cast, &t_max, &fskip);
+                    let (blocked, tests) = pk.occluded(&f.rays, cast, &f.dist, &fskip);
                     self.stats.tests += tests;
                     for i in lanes(u64::from(cast & !blocked)) {
-                        through[i] = SampledSpectrum::splat(1.0);
-                    }
-                }
-                for i in lanes(u64::from(cast)) {
-                    // `shade`'s "not blocked": `max_in` is never NaN.
-                    if through[i].max_in(wls[i].mask) > 0.0 {
-                        l[i] += unblocked[i] * through[i];
+                        l[i] += unblocked(i) * SampledSpectrum::splat(1.0);
                     }
                 }
             }
@@ -612,8 +976,36 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         if depth >= self.opts.max_depth {
             return l;
         }
+        let mut branching: Mask = 0;
+        for i in lanes(u64::from(group)) {
+            let m = &scene.materials[sis[i].material as usize];
+            branching |= Mask::from(m.is_reflective() || m.is_transparent()) << i;
+        }
+        if branching != 0 {
+            self.branch_packet(pk, branching, sis, wls, depth, weight, media, &nv, &dv, &mut l);
+        }
+        l
+    }
 
-        // The reflected and refracted rays of every lane, each traced as one packet.
+    /// The reflected and refracted rays of the lanes of `branching` (reflective or
+    /// transparent hits), each kind traced as one packet, their radiance added to `l`: the
+    /// end of `shade`. Out of line: packets of opaque hits keep a small frame.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn branch_packet<const L: usize>(
+        &mut self,
+        pk: &Packets,
+        branching: Mask,
+        sis: &[SurfaceInteraction; K],
+        wls: &[SampledWavelengths<L>; K],
+        depth: u32,
+        weight: &[SampledSpectrum<L>; K],
+        media: &[MediumStack; K],
+        nv: &[Vec3; K],
+        dv: &[Vec3; K],
+        l: &mut [SampledSpectrum<L>; K],
+    ) {
+        let scene = self.scene;
         let mut rm: Mask = 0;
         let mut rrays = [Ray::new(Vec3::ZERO, Vec3::ZERO); K];
         let mut rw = [SampledSpectrum::zero(); K];
@@ -627,13 +1019,10 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         let mut kt = [SampledSpectrum::zero(); K];
         let mut lt = [SampledSpectrum::zero(); K];
         let mut transparent: Mask = 0;
-        for i in lanes(u64::from(group)) {
+        for i in lanes(u64::from(branching)) {
             let (si, wl) = (&sis[i], &wls[i]);
             let m = &scene.materials[si.material as usize];
             let is_t = m.is_transparent();
-            if !m.is_reflective() && !is_t {
-                continue;
-            }
             let (n, d) = (nv[i], dv[i]);
             let cos_i = (-d.dot(n)).clamp(0.0, 1.0);
             // No index is dispersive (`Packets::new`): both sides are one value in every
@@ -698,7 +1087,6 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         for i in lanes(u64::from(transparent)) {
             l[i] += kt[i] * lt[i];
         }
-        l
     }
 }
 
@@ -774,7 +1162,7 @@ transform = [{ scale = [1.0, 2.0, 0.5] }, { rotate = [0, 1, 0, 30] }, { translat
                 let pk = Packets { isa, ..pk.clone() };
                 let mut got = [None; K];
                 pk.nearest(&rays, mask, &skip, &mut got);
-                let (occl, _) = pk.occluded(&rays, mask, &t_max, &skip);
+                let (occl, _) = pk.occluded(&Soa::new(&rays, mask), mask, &t_max, &skip);
                 for i in lanes(u64::from(mask)) {
                     let want = scene.intersect_skipping(&rays[i], f64::INFINITY, skip[i], &mut Stats::default());
                     assert_eq!(got[i], want, "{isa:?} lane {i} {:?} skip {}", rays[i], skip[i]);
