@@ -11,7 +11,7 @@
 
 use crate::camera::Camera;
 use crate::film::Image;
-use crate::integrator::{NoTree, Packets, Whitted, PACKET_LANES};
+use crate::integrator::{Levels, NoTree, Packets, Whitted, PACKET_LANES};
 use crate::math::fp;
 use crate::math::Ray;
 use crate::sampling::{strata, Rng};
@@ -290,6 +290,22 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
     RenderOutput { image, stats, elapsed: start.elapsed(), mode, lanes: if mode == Mode::Rgb { 3 } else { n } }
 }
 
+thread_local! {
+    /// The thread's packet levels (`Levels`), kept from tile to tile: made once per thread
+    /// and packet width, not cleared per tile.
+    static LEVELS: std::cell::RefCell<Option<Box<dyn std::any::Any>>> = const { std::cell::RefCell::new(None) };
+}
+
+/// This thread's `Levels` of width `L` (new ones if it has none of that width).
+fn take_levels<const L: usize>() -> Levels<L> {
+    LEVELS.with(|c| c.borrow_mut().take()).and_then(|b| b.downcast::<Levels<L>>().ok()).map(|b| *b).unwrap_or_default()
+}
+
+/// Keep `levels` for the thread's next tile.
+fn give_levels<const L: usize>(levels: Levels<L>) {
+    LEVELS.with(|c| *c.borrow_mut() = Some(Box::new(levels)));
+}
+
 /// One tile of a render in pixel packets: the loop of `render_lanes` (the same samples
 /// and wavelengths, drawn in the same order from the same streams, and summed per pixel in
 /// the same order), the camera rays of `PACKET_LANES` consecutive samples (of one pixel,
@@ -323,6 +339,7 @@ fn render_tile_packets<const L: usize>(
     let (mut xs, mut ys) = ([0.0; PACKET_LANES], [0.0; PACKET_LANES]);
     let mut mask;
     let mut count = 0usize;
+    let mut levels = take_levels::<L>();
     // The camera rays of the first `count` samples, and the lanes that have one.
     let camera_rays =
         |xs: &[f64; PACKET_LANES], ys: &[f64; PACKET_LANES], count: usize, rays: &mut [Ray; PACKET_LANES]| {
@@ -345,6 +362,7 @@ fn render_tile_packets<const L: usize>(
         scene: &Scene,
         pk: &Packets,
         tracer: &mut Whitted<NoTree>,
+        levels: &mut Levels<L>,
         acc: &mut [[f64; 3]],
         slots: &[usize; PACKET_LANES],
         wls: &[SampledWavelengths<L>; PACKET_LANES],
@@ -353,11 +371,10 @@ fn render_tile_packets<const L: usize>(
         mask: u32,
         count: usize,
     ) {
-        let l = if mask != 0 {
-            tracer.radiance_packet(pk, rays, mask, wls)
-        } else {
-            [crate::spectrum::SampledSpectrum::zero(); PACKET_LANES]
-        };
+        let mut l = [crate::spectrum::SampledSpectrum::zero(); PACKET_LANES];
+        if mask != 0 {
+            tracer.radiance_packet(pk, levels, rays, mask, wls, &mut l);
+        }
         for k in 0..count {
             let rgb = if mask & (1 << k) != 0 {
                 to_linear_srgb_with(&wls[k], &l[k], &cmfs[k])
@@ -391,14 +408,15 @@ fn render_tile_packets<const L: usize>(
                 count += 1;
                 if count == PACKET_LANES {
                     mask = camera_rays(&xs, &ys, count, &mut rays);
-                    flush(scene, pk, tracer, &mut acc, &slots, &wls, &cmfs, &rays, mask, count);
+                    flush(scene, pk, tracer, &mut levels, &mut acc, &slots, &wls, &cmfs, &rays, mask, count);
                     count = 0;
                 }
             }
         }
     }
     mask = camera_rays(&xs, &ys, count, &mut rays);
-    flush(scene, pk, tracer, &mut acc, &slots, &wls, &cmfs, &rays, mask, count);
+    flush(scene, pk, tracer, &mut levels, &mut acc, &slots, &wls, &cmfs, &rays, mask, count);
+    give_levels(levels);
     let inv = 1.0 / spp as f64;
     for y in y0..y1 {
         for x in x0..x1 {

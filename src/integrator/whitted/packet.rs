@@ -731,63 +731,307 @@ unsafe fn pinhole_avx2(cam: &Pinhole, x: &[f64; K], y: &[f64; K], width: u32, he
     pinhole_lanes(cam, x, y, width, height, out)
 }
 
+/// The arrays one level of the packet recursion works in, kept from packet to packet
+/// (`Levels`): a level's frame is then a few pointers, and nothing is cleared per call.
+/// Every value a level reads for a lane it writes first for that lane; the other lanes
+/// hold what earlier packets left, which the kernels compute on and ignore.
+pub struct Level<const L: usize> {
+    hits: [Option<SceneHit>; K],
+    sis: [SurfaceInteraction; K],
+    l: [SampledSpectrum<L>; K],
+    nv: [Vec3; K],
+    nsv: [Vec3; K],
+    dv: [Vec3; K],
+    cdv: [SampledSpectrum<L>; K],
+    lit: Lit<L>,
+    f: Feelers<L>,
+    e: [[f64; K]; L],
+    fskip: [u32; K],
+    rrays: [Ray; K],
+    rw: [SampledSpectrum<L>; K],
+    rskip: [u32; K],
+    kr: [SampledSpectrum<L>; K],
+    lr: [SampledSpectrum<L>; K],
+    trays: [Ray; K],
+    tw: [SampledSpectrum<L>; K],
+    tskip: [u32; K],
+    tmedia: [MediumStack; K],
+    kt: [SampledSpectrum<L>; K],
+    lt: [SampledSpectrum<L>; K],
+    tr: [SampledSpectrum<L>; K],
+}
+
+impl<const L: usize> Level<L> {
+    fn new() -> Box<Self> {
+        let z = [SampledSpectrum::zero(); K];
+        let (z3, zl, ray) = ([[0.0; K]; 3], [[0.0; K]; L], Ray::new(Vec3::ZERO, Vec3::ZERO));
+        Box::new(Level {
+            hits: [None; K],
+            sis: [SurfaceInteraction::default(); K],
+            l: z,
+            nv: [Vec3::ZERO; K],
+            nsv: [Vec3::ZERO; K],
+            dv: [Vec3::ZERO; K],
+            cdv: z,
+            lit: Lit {
+                lanes: 0,
+                p: z3,
+                p_err: [0.0; K],
+                n: z3,
+                ns: z3,
+                v: z3,
+                out_n: z3,
+                flat: 0,
+                convex: 0,
+                cd: zl,
+                ks: zl,
+                weight: zl,
+                imp: zl,
+                wl_mask: [0; K],
+                spec: 0,
+                whole: [0; K],
+                powf: 0,
+                shininess: [0.0; K],
+            },
+            f: Feelers { cast: 0, rays: Soa::zero(), dist: [0.0; K], skip_own: 0, unblocked: zl },
+            e: zl,
+            fskip: [u32::MAX; K],
+            rrays: [ray; K],
+            rw: z,
+            rskip: [u32::MAX; K],
+            kr: z,
+            lr: z,
+            trays: [ray; K],
+            tw: z,
+            tskip: [u32::MAX; K],
+            tmedia: [MediumStack::default(); K],
+            kt: z,
+            lt: z,
+            tr: z,
+        })
+    }
+}
+
+/// The levels of a packet recursion, made as deep as the recursion has gone (one set per
+/// thread's tile loop, reused for every packet).
+pub struct Levels<const L: usize>(Vec<Option<Box<Level<L>>>>);
+
+impl<const L: usize> Default for Levels<L> {
+    fn default() -> Self {
+        Levels(Vec::new())
+    }
+}
+
+impl<const L: usize> Levels<L> {
+    /// Level `d`, taken out for the call at that depth (made on first use).
+    #[inline]
+    fn take(&mut self, d: usize) -> Box<Level<L>> {
+        if self.0.len() <= d {
+            self.0.resize_with(d + 1, || None);
+        }
+        self.0[d].take().unwrap_or_else(Level::new)
+    }
+
+    /// Level `d` given back.
+    #[inline]
+    fn put(&mut self, d: usize, level: Box<Level<L>>) {
+        self.0[d] = Some(level);
+    }
+}
+
 impl<S: RayTreeSink> Whitted<'_, S> {
     /// Radiance along the camera rays `rays[i]` of lanes `mask`, per lane what `radiance`
-    /// returns (the other lanes zero).
+    /// returns, written to `out[i]` (the other lanes untouched).
     pub fn radiance_packet<const L: usize>(
         &mut self,
         pk: &Packets,
+        levels: &mut Levels<L>,
         rays: &[Ray; K],
         mask: u32,
         wls: &[SampledWavelengths<L>; K],
-    ) -> [SampledSpectrum<L>; K] {
+        out: &mut [SampledSpectrum<L>; K],
+    ) {
         let weight = [SampledSpectrum::splat(1.0); K];
         let media = [MediumStack::default(); K];
-        self.trace_packet(pk, rays, mask, wls, RayKind::Primary, 0, &weight, &media, &[u32::MAX; K])
+        let skip = [u32::MAX; K];
+        self.trace_packet(pk, levels, rays, mask, wls, RayKind::Primary, 0, &weight, &media, &skip, out);
     }
 
-    /// The `Lit` record of lanes `phong` of a packet's hits.
+    /// `trace` for the rays of lanes `mask`, lane i with its weight, media and skipped
+    /// object, its radiance written to `out[i]`.
     #[allow(clippy::too_many_arguments)]
+    fn trace_packet<const L: usize>(
+        &mut self,
+        pk: &Packets,
+        levels: &mut Levels<L>,
+        rays: &[Ray; K],
+        mask: Mask,
+        wls: &[SampledWavelengths<L>; K],
+        kind: RayKind,
+        depth: u32,
+        weight: &[SampledSpectrum<L>; K],
+        media: &[MediumStack; K],
+        skip: &[u32; K],
+        out: &mut [SampledSpectrum<L>; K],
+    ) {
+        self.count_rays(kind, u64::from(mask.count_ones()));
+        let scene = self.scene;
+        let mut level = levels.take(depth as usize);
+        let lv = &mut *level;
+        if mask.count_ones() > SCALAR_MAX_LANES {
+            self.stats.tests += pk.nearest(rays, mask, skip, &mut lv.hits);
+        } else {
+            for i in lanes(u64::from(mask)) {
+                lv.hits[i] = scene.intersect_from(&rays[i], f64::INFINITY, media[i].top(), skip[i], &mut self.stats);
+            }
+        }
+        let mut group: Mask = 0;
+        for i in lanes(u64::from(mask)) {
+            match &lv.hits[i] {
+                None => out[i] = scene.settings.background.sample(&wls[i]),
+                Some(sh) => {
+                    lv.sis[i] = scene.surface(&rays[i], sh);
+                    group |= 1 << i;
+                }
+            }
+        }
+        if group != 0 {
+            self.shade_packet(pk, levels, lv, rays, group, wls, depth, weight, media);
+            for i in lanes(u64::from(group)) {
+                let wl = &wls[i];
+                let mut li = lv.l[i];
+                if let Some(o) = media[i].top() {
+                    if let Some(a) = &self.material_of(o).absorption {
+                        li *= (a.alpha(wl) * (lv.sis[i].t * rays[i].dir.length())).exp_neg();
+                    }
+                }
+                out[i] = li.map(fp::sanitize);
+            }
+        }
+        levels.put(depth as usize, level);
+    }
+
+    /// `shade` for the lanes of `group`, each at its own hit `lv.sis[i]`, into `lv.l`.
+    #[allow(clippy::too_many_arguments)]
+    fn shade_packet<const L: usize>(
+        &mut self,
+        pk: &Packets,
+        levels: &mut Levels<L>,
+        lv: &mut Level<L>,
+        rays: &[Ray; K],
+        group: Mask,
+        wls: &[SampledWavelengths<L>; K],
+        depth: u32,
+        weight: &[SampledSpectrum<L>; K],
+        media: &[MediumStack; K],
+    ) {
+        let scene = self.scene;
+        let mut phong: Mask = 0;
+        for i in lanes(u64::from(group)) {
+            let (si, wl) = (&lv.sis[i], &wls[i]);
+            let m = &scene.materials[si.material as usize];
+            (lv.nv[i], lv.nsv[i]) = if si.entering { (si.n, si.shading_n) } else { (-si.n, -si.shading_n) };
+            lv.dv[i] = rays[i].dir.normalize();
+            lv.cdv[i] = m.diffuse.at(si.uv).sample(wl);
+            lv.l[i] = if m.ambient.is_zero() {
+                SampledSpectrum::zero()
+            } else {
+                m.ambient.sample(wl) * lv.cdv[i] * scene.settings.ambient.sample(wl)
+            };
+            if !m.emission.is_zero() {
+                lv.l[i] += m.emission.sample(wl);
+            }
+            phong |= Mask::from(!m.diffuse.is_zero() || !m.specular.is_zero()) << i;
+        }
+
+        // Direct light: per light, the lanes' feelers found and cast together.
+        if phong != 0 {
+            self.lit(phong, lv, weight, wls);
+            let uniform_wl = wls[0].mode == Mode::Rgb;
+            for (li, light) in scene.lights.iter().enumerate() {
+                if light.emission().is_zero() {
+                    continue;
+                }
+                if uniform_wl {
+                    let s = light.emission().sample(&wls[0]);
+                    for c in 0..L {
+                        lv.e[c] = [s[c]; K];
+                    }
+                } else {
+                    for i in lanes(u64::from(phong)) {
+                        let s = light.emission().sample(&wls[i]);
+                        for c in 0..L {
+                            lv.e[c][i] = s[c];
+                        }
+                    }
+                }
+                pk.feelers(&lv.lit, Source::of(light), &lv.e, &mut lv.f);
+                let cast = lv.f.cast;
+                if cast == 0 {
+                    continue;
+                }
+                self.stats.shadow += u64::from(cast.count_ones());
+                for i in lanes(u64::from(cast)) {
+                    lv.fskip[i] = if lv.f.skip_own & (1 << i) != 0 { lv.sis[i].object } else { u32::MAX };
+                }
+                let f = &lv.f;
+                let unblocked = |i: usize| {
+                    let mut u = [0.0; L];
+                    for c in 0..L {
+                        u[c] = f.unblocked[c][i];
+                    }
+                    SampledSpectrum(u)
+                };
+                if self.opts.transparent_shadows || cast.count_ones() <= SCALAR_MAX_LANES {
+                    for i in lanes(u64::from(cast)) {
+                        let t =
+                            self.feeler_transmittance(&f.rays.ray(i), f.dist[i], &wls[i], media[i], li, lv.fskip[i]);
+                        // `shade`'s "not blocked": `max_in` is never NaN.
+                        if t.max_in(wls[i].mask) > 0.0 {
+                            lv.l[i] += unblocked(i) * t;
+                        }
+                    }
+                } else {
+                    let (blocked, tests) = pk.occluded(&f.rays, cast, &f.dist, &lv.fskip);
+                    self.stats.tests += tests;
+                    for i in lanes(u64::from(cast & !blocked)) {
+                        lv.l[i] += unblocked(i) * SampledSpectrum::splat(1.0);
+                    }
+                }
+            }
+        }
+
+        if depth >= self.opts.max_depth {
+            return;
+        }
+        let mut branching: Mask = 0;
+        for i in lanes(u64::from(group)) {
+            let m = &scene.materials[lv.sis[i].material as usize];
+            branching |= Mask::from(m.is_reflective() || m.is_transparent()) << i;
+        }
+        if branching != 0 {
+            self.branch_packet(pk, levels, lv, branching, wls, depth, weight, media);
+        }
+    }
+
+    /// The `Lit` record (`lv.lit`) of lanes `phong` of a packet's hits.
     #[inline(always)]
     fn lit<const L: usize>(
         &self,
         phong: Mask,
-        sis: &[SurfaceInteraction; K],
-        nv: &[Vec3; K],
-        nsv: &[Vec3; K],
-        dv: &[Vec3; K],
-        cdv: &[SampledSpectrum<L>; K],
+        lv: &mut Level<L>,
         weight: &[SampledSpectrum<L>; K],
         wls: &[SampledWavelengths<L>; K],
-    ) -> Lit<L> {
+    ) {
         let scene = self.scene;
-        let z3 = [[0.0; K]; 3];
-        let zl = [[0.0; K]; L];
-        let mut lit = Lit {
-            lanes: phong,
-            p: z3,
-            p_err: [0.0; K],
-            n: z3,
-            ns: z3,
-            v: z3,
-            out_n: z3,
-            flat: 0,
-            convex: 0,
-            cd: zl,
-            ks: zl,
-            weight: zl,
-            imp: zl,
-            wl_mask: [0; K],
-            spec: 0,
-            whole: [0; K],
-            powf: 0,
-            shininess: [0.0; K],
-        };
+        let lit = &mut lv.lit;
+        (lit.lanes, lit.flat, lit.convex, lit.spec, lit.powf) = (phong, 0, 0, 0, 0);
+        lit.whole = [0; K];
         for i in lanes(u64::from(phong)) {
-            let si = &sis[i];
+            let si = &lv.sis[i];
             let m = &scene.materials[si.material as usize];
             let (p, n, ns, v, on) =
-                (si.p.to_array(), nv[i].to_array(), nsv[i].to_array(), (-dv[i]).to_array(), si.n.to_array());
+                (si.p.to_array(), lv.nv[i].to_array(), lv.nsv[i].to_array(), (-lv.dv[i]).to_array(), si.n.to_array());
             for a in 0..3 {
                 lit.p[a][i] = p[a];
                 lit.n[a][i] = n[a];
@@ -804,7 +1048,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             let ks = m.specular.sample(&wls[i]);
             let imp = wls[i].importance();
             for c in 0..L {
-                lit.cd[c][i] = cdv[i][c];
+                lit.cd[c][i] = lv.cdv[i][c];
                 lit.ks[c][i] = ks[c];
                 lit.weight[c][i] = weight[i][c];
                 lit.imp[c][i] = imp[c];
@@ -821,271 +1065,110 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                 }
             }
         }
-        lit
-    }
-
-    /// `trace` for the rays of lanes `mask`, lane i with its weight, media and skipped
-    /// object.
-    #[allow(clippy::too_many_arguments)]
-    fn trace_packet<const L: usize>(
-        &mut self,
-        pk: &Packets,
-        rays: &[Ray; K],
-        mask: Mask,
-        wls: &[SampledWavelengths<L>; K],
-        kind: RayKind,
-        depth: u32,
-        weight: &[SampledSpectrum<L>; K],
-        media: &[MediumStack; K],
-        skip: &[u32; K],
-    ) -> [SampledSpectrum<L>; K] {
-        self.count_rays(kind, u64::from(mask.count_ones()));
-        let scene = self.scene;
-        let mut hits = [None; K];
-        if mask.count_ones() > SCALAR_MAX_LANES {
-            self.stats.tests += pk.nearest(rays, mask, skip, &mut hits);
-        } else {
-            for i in lanes(u64::from(mask)) {
-                hits[i] = scene.intersect_from(&rays[i], f64::INFINITY, media[i].top(), skip[i], &mut self.stats);
-            }
-        }
-        let mut out = [SampledSpectrum::zero(); K];
-        let mut sis = [SurfaceInteraction::default(); K];
-        let mut group: Mask = 0;
-        for i in lanes(u64::from(mask)) {
-            match &hits[i] {
-                None => out[i] = scene.settings.background.sample(&wls[i]),
-                Some(sh) => {
-                    sis[i] = scene.surface(&rays[i], sh);
-                    group |= 1 << i;
-                }
-            }
-        }
-        if group == 0 {
-            return out;
-        }
-        let l = self.shade_packet(pk, rays, group, &sis, wls, depth, weight, media);
-        for i in lanes(u64::from(group)) {
-            let wl = &wls[i];
-            let mut li = l[i];
-            if let Some(o) = media[i].top() {
-                if let Some(a) = &self.material_of(o).absorption {
-                    li *= (a.alpha(wl) * (sis[i].t * rays[i].dir.length())).exp_neg();
-                }
-            }
-            out[i] = li.map(fp::sanitize);
-        }
-        out
-    }
-
-    /// `shade` for the lanes of `group`, each at its own hit `sis[i]`.
-    #[allow(clippy::too_many_arguments)]
-    fn shade_packet<const L: usize>(
-        &mut self,
-        pk: &Packets,
-        rays: &[Ray; K],
-        group: Mask,
-        sis: &[SurfaceInteraction; K],
-        wls: &[SampledWavelengths<L>; K],
-        depth: u32,
-        weight: &[SampledSpectrum<L>; K],
-        media: &[MediumStack; K],
-    ) -> [SampledSpectrum<L>; K] {
-        let scene = self.scene;
-        let mut l = [SampledSpectrum::zero(); K];
-        let mut nv = [Vec3::ZERO; K];
-        let mut nsv = [Vec3::ZERO; K];
-        let mut dv = [Vec3::ZERO; K];
-        let mut cdv = [SampledSpectrum::zero(); K];
-        let mut phong: Mask = 0;
-        for i in lanes(u64::from(group)) {
-            let (si, wl) = (&sis[i], &wls[i]);
-            let m = &scene.materials[si.material as usize];
-            (nv[i], nsv[i]) = if si.entering { (si.n, si.shading_n) } else { (-si.n, -si.shading_n) };
-            dv[i] = rays[i].dir.normalize();
-            cdv[i] = m.diffuse.at(si.uv).sample(wl);
-            l[i] = if m.ambient.is_zero() {
-                SampledSpectrum::zero()
-            } else {
-                m.ambient.sample(wl) * cdv[i] * scene.settings.ambient.sample(wl)
-            };
-            if !m.emission.is_zero() {
-                l[i] += m.emission.sample(wl);
-            }
-            phong |= Mask::from(!m.diffuse.is_zero() || !m.specular.is_zero()) << i;
-        }
-
-        // Direct light: per light, the lanes' feelers found and cast together.
-        if phong != 0 {
-            let lit = self.lit(phong, sis, &nv, &nsv, &dv, &cdv, weight, wls);
-            let uniform_wl = wls[0].mode == Mode::Rgb;
-            let mut f = Feelers { cast: 0, rays: Soa::zero(), dist: [0.0; K], skip_own: 0, unblocked: [[0.0; K]; L] };
-            let mut e = [[0.0; K]; L];
-            for (li, light) in scene.lights.iter().enumerate() {
-                if light.emission().is_zero() {
-                    continue;
-                }
-                if uniform_wl {
-                    let s = light.emission().sample(&wls[0]);
-                    for c in 0..L {
-                        e[c] = [s[c]; K];
-                    }
-                } else {
-                    for i in lanes(u64::from(phong)) {
-                        let s = light.emission().sample(&wls[i]);
-                        for c in 0..L {
-                            e[c][i] = s[c];
-                        }
-                    }
-                }
-                pk.feelers(&lit, Source::of(light), &e, &mut f);
-                let cast = f.cast;
-                if cast == 0 {
-                    continue;
-                }
-                self.stats.shadow += u64::from(cast.count_ones());
-                let mut fskip = [u32::MAX; K];
-                for i in lanes(u64::from(f.skip_own & cast)) {
-                    fskip[i] = sis[i].object;
-                }
-                let unblocked = |i: usize| {
-                    let mut u = [0.0; L];
-                    for c in 0..L {
-                        u[c] = f.unblocked[c][i];
-                    }
-                    SampledSpectrum(u)
-                };
-                if self.opts.transparent_shadows || cast.count_ones() <= SCALAR_MAX_LANES {
-                    for i in lanes(u64::from(cast)) {
-                        let t = self.feeler_transmittance(&f.rays.ray(i), f.dist[i], &wls[i], media[i], li, fskip[i]);
-                        // `shade`'s "not blocked": `max_in` is never NaN.
-                        if t.max_in(wls[i].mask) > 0.0 {
-                            l[i] += unblocked(i) * t;
-                        }
-                    }
-                } else {
-                    let (blocked, tests) = pk.occluded(&f.rays, cast, &f.dist, &fskip);
-                    self.stats.tests += tests;
-                    for i in lanes(u64::from(cast & !blocked)) {
-                        l[i] += unblocked(i) * SampledSpectrum::splat(1.0);
-                    }
-                }
-            }
-        }
-
-        if depth >= self.opts.max_depth {
-            return l;
-        }
-        let mut branching: Mask = 0;
-        for i in lanes(u64::from(group)) {
-            let m = &scene.materials[sis[i].material as usize];
-            branching |= Mask::from(m.is_reflective() || m.is_transparent()) << i;
-        }
-        if branching != 0 {
-            self.branch_packet(pk, branching, sis, wls, depth, weight, media, &nv, &dv, &mut l);
-        }
-        l
     }
 
     /// The reflected and refracted rays of the lanes of `branching` (reflective or
-    /// transparent hits), each kind traced as one packet, their radiance added to `l`: the
-    /// end of `shade`. Out of line: packets of opaque hits keep a small frame.
+    /// transparent hits), each kind traced as one packet, their radiance added to `lv.l`:
+    /// the end of `shade`. Out of line: packets of opaque hits keep a small frame.
     #[allow(clippy::too_many_arguments)]
     #[inline(never)]
     fn branch_packet<const L: usize>(
         &mut self,
         pk: &Packets,
+        levels: &mut Levels<L>,
+        lv: &mut Level<L>,
         branching: Mask,
-        sis: &[SurfaceInteraction; K],
         wls: &[SampledWavelengths<L>; K],
         depth: u32,
         weight: &[SampledSpectrum<L>; K],
         media: &[MediumStack; K],
-        nv: &[Vec3; K],
-        dv: &[Vec3; K],
-        l: &mut [SampledSpectrum<L>; K],
     ) {
         let scene = self.scene;
-        let mut rm: Mask = 0;
-        let mut rrays = [Ray::new(Vec3::ZERO, Vec3::ZERO); K];
-        let mut rw = [SampledSpectrum::zero(); K];
-        let mut rskip = [u32::MAX; K];
-        let mut kr = [SampledSpectrum::zero(); K];
-        let mut tm: Mask = 0;
-        let mut trays = [Ray::new(Vec3::ZERO, Vec3::ZERO); K];
-        let mut tw = [SampledSpectrum::zero(); K];
-        let mut tskip = [u32::MAX; K];
-        let mut tmedia = [MediumStack::default(); K];
-        let mut kt = [SampledSpectrum::zero(); K];
-        let mut lt = [SampledSpectrum::zero(); K];
-        let mut transparent: Mask = 0;
+        let (mut rm, mut tm, mut transparent): (Mask, Mask, Mask) = (0, 0, 0);
         for i in lanes(u64::from(branching)) {
-            let (si, wl) = (&sis[i], &wls[i]);
+            let (si, wl) = (&lv.sis[i], &wls[i]);
             let m = &scene.materials[si.material as usize];
             let is_t = m.is_transparent();
-            let (n, d) = (nv[i], dv[i]);
+            let (n, d) = (lv.nv[i], lv.dv[i]);
             let cos_i = (-d.dot(n)).clamp(0.0, 1.0);
             // No index is dispersive (`Packets::new`): both sides are one value in every
             // lane (`interface`), and lane 0 answers for all.
             let (n1, n2, media_t, _) = self.interface(si, m, media[i], wl);
-            kr[i] = m.reflect.sample(wl);
+            lv.kr[i] = m.reflect.sample(wl);
             let mut dir = None;
             if is_t {
                 let rt = m.transmit.sample(wl);
                 let (f, t) = fresnel_refract(m.fresnel, d, n, cos_i, n1[0], n2[0]);
                 let pass = if t.is_some() { 1.0 - f } else { 0.0 };
                 for c in 0..L {
-                    kr[i][c] += rt[c] * f;
-                    kt[i][c] = rt[c] * pass;
+                    lv.kr[i][c] += rt[c] * f;
+                    lv.kt[i][c] = rt[c] * pass;
                 }
                 dir = t;
                 transparent |= 1 << i;
+                lv.lt[i] = SampledSpectrum::zero();
             }
-            let wr = weight[i] * kr[i];
+            let wr = weight[i] * lv.kr[i];
             if self.keeps(wr.max_in(wl.mask) * wl.share(wl.mask)) {
                 let r = snell::reflect(d, n);
-                rrays[i] = Ray::new(si.spawn(n, r), r);
-                rskip[i] = scene.skip_leaving(si.object, si.n, r);
-                rw[i] = wr;
+                lv.rrays[i] = Ray::new(si.spawn(n, r), r);
+                lv.rskip[i] = scene.skip_leaving(si.object, si.n, r);
+                lv.rw[i] = wr;
                 rm |= 1 << i;
             }
             if is_t {
                 let mut pending = wl.mask;
                 for c in 0..L {
-                    if kt[i][c] <= 0.0 {
+                    if lv.kt[i][c] <= 0.0 {
                         pending &= !(1 << c);
                     }
                 }
-                let wt = weight[i] * kt[i];
+                let wt = weight[i] * lv.kt[i];
                 let Some(dir) = dir.filter(|_| pending != 0) else {
                     continue;
                 };
                 if pending != wl.mask {
                     // Part of the channels refracts: `refract_group`, one ray at a time.
-                    self.refract_group(si, n, dir, pending, wl, wt, depth, media_t, NodeId(0), &mut lt[i]);
+                    let si = lv.sis[i];
+                    self.refract_group(&si, n, dir, pending, wl, wt, depth, media_t, NodeId(0), &mut lv.lt[i]);
                 } else if self.keeps(wt.max_in(pending) * wl.share(pending)) {
-                    trays[i] = Ray::new(si.spawn(n, dir), dir);
-                    tskip[i] = scene.skip_leaving(si.object, si.n, dir);
-                    tmedia[i] = media_t;
-                    tw[i] = wt;
+                    let si = &lv.sis[i];
+                    lv.trays[i] = Ray::new(si.spawn(n, dir), dir);
+                    lv.tskip[i] = scene.skip_leaving(si.object, si.n, dir);
+                    lv.tmedia[i] = media_t;
+                    lv.tw[i] = wt;
                     tm |= 1 << i;
                 }
             }
         }
+        let next = depth + 1;
         if rm != 0 {
-            let lr = self.trace_packet(pk, &rrays, rm, wls, RayKind::Reflected, depth + 1, &rw, media, &rskip);
+            self.trace_packet(
+                pk,
+                levels,
+                &lv.rrays,
+                rm,
+                wls,
+                RayKind::Reflected,
+                next,
+                &lv.rw,
+                media,
+                &lv.rskip,
+                &mut lv.lr,
+            );
             for i in lanes(u64::from(rm)) {
-                l[i] += kr[i] * lr[i];
+                lv.l[i] += lv.kr[i] * lv.lr[i];
             }
         }
         if tm != 0 {
-            let r = self.trace_packet(pk, &trays, tm, wls, RayKind::Refracted, depth + 1, &tw, &tmedia, &tskip);
+            let (trays, tw, tmedia, tskip) = (&lv.trays, &lv.tw, &lv.tmedia, &lv.tskip);
+            self.trace_packet(pk, levels, trays, tm, wls, RayKind::Refracted, next, tw, tmedia, tskip, &mut lv.tr);
             for i in lanes(u64::from(tm)) {
-                lt[i] = r[i];
+                lv.lt[i] = lv.tr[i];
             }
         }
         for i in lanes(u64::from(transparent)) {
-            l[i] += kt[i] * lt[i];
+            lv.l[i] += lv.kt[i] * lv.lt[i];
         }
     }
 }
