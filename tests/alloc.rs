@@ -119,4 +119,27 @@ fn rays_do_not_allocate_and_renders_allocate_per_tile() {
         large - small <= 4 * extra_tiles,
         "{small} allocations for 4 tiles, {large} for 16 (rays: {rays_small}, {rays_large})"
     );
+
+    // The same in pixel packets (the peers' Scene A: glass over a checkerboard), whose
+    // levels are made once per thread, in both modes.
+    let mut sc = load("peers/scene_a.toml");
+    sc.settings.spp = 4;
+    assert!(prism::integrator::Packets::new(&sc, 3).is_some() && prism::integrator::Packets::new(&sc, 8).is_some());
+    for mode in [prism::scene::RenderMode::Rgb, prism::scene::RenderMode::Spectral] {
+        sc.settings.mode = mode;
+        let mut allocs = |w: u32, h: u32| {
+            sc.settings.width = w;
+            sc.settings.height = h;
+            let before = ALL.load(Ordering::Relaxed);
+            let out = render::render(&sc, &opts);
+            (ALL.load(Ordering::Relaxed) - before, out.stats.rays())
+        };
+        let (small, rays_small) = allocs(32, 32);
+        let (large, rays_large) = allocs(64, 64);
+        assert!(rays_large - rays_small > 4 * 3 * 3072, "{mode:?}: {rays_small} {rays_large}");
+        assert!(
+            large - small <= 4 * extra_tiles,
+            "{mode:?}: {small} allocations for 4 tiles, {large} for 16 (rays: {rays_small}, {rays_large})"
+        );
+    }
 }

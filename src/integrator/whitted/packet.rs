@@ -16,10 +16,12 @@
 //! shadows are transparent) go to the one-ray trace.
 //!
 //! Each lane carries its own sample's wavelengths (in RGB mode the three channels). Used
-//! where the kernels cover the scene (`Packets::new`): a scene small enough to be tested
-//! in order (no BVH: `SCENE_LINEAR_MAX_OBJECTS`) of untransformed spheres, untransformed
-//! planes and boxes under any transform, without dispersion, in RGB mode or with at most
-//! `PACKET_MAX_WAVELENGTHS` wavelengths.
+//! for scenes without dispersion, in RGB mode or with at most `PACKET_MAX_WAVELENGTHS`
+//! wavelengths (`Packets::new`). The kernels cover scenes small enough to be tested in
+//! order (no BVH: `SCENE_LINEAR_MAX_OBJECTS`) of untransformed spheres, untransformed
+//! planes and boxes under any transform; elsewhere each lane asks the scene's one-ray
+//! queries (its BVH walk), and the packet still shares the light loop's arithmetic
+//! (`feelers_lanes`), the camera rays and its levels' arrays.
 
 use super::split::lanes;
 use super::{fresnel_refract, MediumStack, Whitted};
@@ -46,7 +48,7 @@ pub const PACKET_MAX_DEPTH: u32 = 256;
 
 /// Packets of at most this many rays ask the scene's one-ray queries instead of the
 /// kernels, which test all K lanes whatever the mask (callgrind, the peers' Scene A).
-const SCALAR_MAX_LANES: u32 = 1;
+const SCALAR_MAX_LANES: u32 = 2;
 
 /// Widest wavelength packet traced in pixel packets: a level of the recursion holds a
 /// dozen spectra per ray, K·L values each.
@@ -84,6 +86,8 @@ pub struct Packets {
     /// (object, kernel), in the order the scene's search tests the objects.
     kernels: Vec<(u32, Kernel)>,
     isa: Isa,
+    /// No kernels: the scene's one-ray queries answer every lane.
+    scalar: bool,
 }
 
 /// K rays, coordinates by lane (structure of arrays).
@@ -128,12 +132,13 @@ impl Soa {
 }
 
 impl Packets {
-    /// The kernels of `scene` when packets of `lanes`-lane samples cover it: at most
-    /// `PACKET_MAX_WAVELENGTHS` lanes, no BVH, every object a sphere or plane without a
-    /// transform or a box, no dispersive index and a depth within `PACKET_MAX_DEPTH`;
-    /// else `None` (the render traces one ray at a time).
+    /// Packets for samples of `lanes` lanes in `scene`: at most `PACKET_MAX_WAVELENGTHS`
+    /// lanes, no dispersive index and a depth within `PACKET_MAX_DEPTH`, else `None` (the
+    /// render traces one ray at a time). With kernels when the scene has no BVH and every
+    /// object is a sphere or plane without a transform or a box; else the lanes' queries
+    /// are the scene's own.
     pub fn new(scene: &Scene, lanes: usize) -> Option<Self> {
-        if lanes > PACKET_MAX_WAVELENGTHS || !scene.bvh.is_flat() || scene.settings.max_depth > PACKET_MAX_DEPTH {
+        if lanes > PACKET_MAX_WAVELENGTHS || scene.settings.max_depth > PACKET_MAX_DEPTH {
             return None;
         }
         if scene
@@ -144,6 +149,10 @@ impl Packets {
             return None;
         }
         let mut kernels = Vec::new();
+        let scalar = Packets { kernels: Vec::new(), isa: Isa::detect(), scalar: true };
+        if !scene.bvh.is_flat() {
+            return Some(scalar);
+        }
         for &i in scene.bvh.always_tested() {
             let o = &scene.objects[i as usize];
             let k = match (&o.shape, &o.transform) {
@@ -160,11 +169,11 @@ impl Packets {
                         .and_then(|e| e.as_ref())
                         .map(|e| (e.center.to_array(), e.radius)),
                 },
-                _ => return None,
+                _ => return Some(scalar),
             };
             kernels.push((i, k));
         }
-        Some(Packets { kernels, isa: Isa::detect() })
+        Some(Packets { kernels, isa: Isa::detect(), scalar: false })
     }
 
     /// The nearest hit of each ray of `mask` (`None` for a miss), object `skip[i]` not
@@ -878,7 +887,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         let scene = self.scene;
         let mut level = levels.take(depth as usize);
         let lv = &mut *level;
-        if mask.count_ones() > SCALAR_MAX_LANES {
+        if !pk.scalar && mask.count_ones() > SCALAR_MAX_LANES {
             self.stats.tests += pk.nearest(rays, mask, skip, &mut lv.hits);
         } else {
             for i in lanes(u64::from(mask)) {
@@ -982,7 +991,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                     }
                     SampledSpectrum(u)
                 };
-                if self.opts.transparent_shadows || cast.count_ones() <= SCALAR_MAX_LANES {
+                if self.opts.transparent_shadows || pk.scalar || cast.count_ones() <= SCALAR_MAX_LANES {
                     for i in lanes(u64::from(cast)) {
                         let t =
                             self.feeler_transmittance(&f.rays.ray(i), f.dist[i], &wls[i], media[i], li, lv.fskip[i]);
@@ -1266,19 +1275,23 @@ transform = [{ scale = [1.0, 2.0, 0.5] }, { rotate = [0, 1, 0, 30] }, { translat
         );
     }
 
-    /// Scenes the kernels do not cover trace one ray at a time.
+    /// Scenes the kernels do not cover are traced in packets whose every lane asks the
+    /// scene's one-ray queries; dispersive ones, and packets too wide, trace one ray at a
+    /// time.
     #[test]
-    fn packets_only_where_the_kernels_cover_the_scene() {
+    fn kernels_only_where_they_cover_the_scene() {
         let load = |extra: &str| crate::loader::load_str(&format!("{SCENE}{extra}"), "t.toml", Path::new(".")).unwrap();
-        assert!(Packets::new(&load(""), 8).is_some());
-        assert!(Packets::new(&load(""), 16).is_none(), "wider than PACKET_MAX_WAVELENGTHS");
+        let kernels = |sc: &Scene, lanes: usize| Packets::new(sc, lanes).map(|p| !p.scalar);
+        assert_eq!(kernels(&load(""), 8), Some(true));
+        assert_eq!(kernels(&load(""), 16), None, "wider than PACKET_MAX_WAVELENGTHS");
         let torus = "[[object]]\nshape = \"torus\"\nmajor_radius = 1.0\nminor_radius = 0.2\n";
-        assert!(Packets::new(&load(torus), 3).is_none(), "a shape without a kernel");
+        assert_eq!(kernels(&load(torus), 3), Some(false), "a shape without a kernel");
         let sphere = "[[object]]\nshape = \"sphere\"\ncenter = [3, 1, 0]\nradius = 0.5\n";
-        assert!(!load(sphere).bvh.is_flat() && Packets::new(&load(sphere), 3).is_none(), "five objects: a BVH");
+        assert!(!load(sphere).bvh.is_flat());
+        assert_eq!(kernels(&load(sphere), 3), Some(false), "five objects: a BVH");
         let glass = "[materials.g]\ntransmit = 1.0\nior = { cauchy = { a = 1.6, b = 0.04 } }\n";
         let disp = SCENE.replace("radius = 1.0\n", "radius = 1.0\nmaterial = \"g\"\n");
         let sc = crate::loader::load_str(&format!("{disp}{glass}"), "t.toml", Path::new(".")).unwrap();
-        assert!(Packets::new(&sc, 3).is_none(), "a dispersive index");
+        assert_eq!(kernels(&sc, 3), None, "a dispersive index");
     }
 }
