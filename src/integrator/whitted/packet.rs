@@ -136,7 +136,7 @@ impl Packets {
     /// lanes, no dispersive index and a depth within `PACKET_MAX_DEPTH`, else `None` (the
     /// render traces one ray at a time). With kernels when the scene has no BVH and every
     /// object is a sphere or plane without a transform or a box; else the lanes' queries
-    /// are the scene's own.
+    /// are the scene's own, where shadows are opaque (or nothing is transparent).
     pub fn new(scene: &Scene, lanes: usize) -> Option<Self> {
         if lanes > PACKET_MAX_WAVELENGTHS || scene.settings.max_depth > PACKET_MAX_DEPTH {
             return None;
@@ -149,9 +149,14 @@ impl Packets {
             return None;
         }
         let mut kernels = Vec::new();
-        let scalar = Packets { kernels: Vec::new(), isa: Isa::detect(), scalar: true };
+        // Without kernels a packet shares only the light loop's arithmetic and the camera
+        // rays; where shadows pass through transparent objects its feelers take the
+        // one-ray shadow walk anyway, and the packet does not pay (the peers' undispersed
+        // glass: 1.025 times the time in spectral mode).
+        let transparent_shadows = !scene.settings.opaque_shadows && scene.materials.iter().any(|m| m.is_transparent());
+        let scalar = (!transparent_shadows).then(|| Packets { kernels: Vec::new(), isa: Isa::detect(), scalar: true });
         if !scene.bvh.is_flat() {
-            return Some(scalar);
+            return scalar;
         }
         for &i in scene.bvh.always_tested() {
             let o = &scene.objects[i as usize];
@@ -169,7 +174,7 @@ impl Packets {
                         .and_then(|e| e.as_ref())
                         .map(|e| (e.center.to_array(), e.radius)),
                 },
-                _ => return Some(scalar),
+                _ => return scalar,
             };
             kernels.push((i, k));
         }
@@ -1289,6 +1294,12 @@ transform = [{ scale = [1.0, 2.0, 0.5] }, { rotate = [0, 1, 0, 30] }, { translat
         let sphere = "[[object]]\nshape = \"sphere\"\ncenter = [3, 1, 0]\nradius = 0.5\n";
         assert!(!load(sphere).bvh.is_flat());
         assert_eq!(kernels(&load(sphere), 3), Some(false), "five objects: a BVH");
+        let clear = "[materials.c]\ntransmit = 1.0\nior = 1.5\n";
+        let glassy = SCENE.replace("radius = 1.0\n", "radius = 1.0\nmaterial = \"c\"\n");
+        let sc = crate::loader::load_str(&format!("{glassy}{sphere}{clear}"), "t.toml", Path::new(".")).unwrap();
+        assert_eq!(kernels(&sc, 3), None, "a BVH and shadows through glass");
+        let sc = crate::loader::load_str(&format!("{glassy}{clear}"), "t.toml", Path::new(".")).unwrap();
+        assert_eq!(kernels(&sc, 3), Some(true), "kernels: shadows through glass too");
         let glass = "[materials.g]\ntransmit = 1.0\nior = { cauchy = { a = 1.6, b = 0.04 } }\n";
         let disp = SCENE.replace("radius = 1.0\n", "radius = 1.0\nmaterial = \"g\"\n");
         let sc = crate::loader::load_str(&format!("{disp}{glass}"), "t.toml", Path::new(".")).unwrap();
