@@ -427,12 +427,13 @@ pub fn run(cli: Cli) -> Result<()> {
                 let s = &out.stats;
                 let secs = out.elapsed.as_secs_f64();
                 eprintln!(
-                    "mode {} ({} lanes), {}x{} at {} spp\nrays: {} primary, {} shadow, {} reflected, {} refracted, {} total ({} reflected and refracted in split bundles)\nintersection tests: {}\ntime: {:.3} s, {:.3} Mrays/s",
+                    "mode {} ({} lanes), {}x{} at {} spp, {}\nrays: {} primary, {} shadow, {} reflected, {} refracted, {} total ({} reflected and refracted in split bundles)\nintersection tests: {}\ntime: {:.3} s, {:.3} Mrays/s",
                     if out.mode == Mode::Rgb { "rgb" } else { "spectral" },
                     out.lanes,
                     sc.settings.width,
                     sc.settings.height,
                     sc.settings.spp,
+                    out.packets,
                     s.primary,
                     s.shadow,
                     s.reflected,

@@ -50,6 +50,9 @@ pub struct RenderOutput {
     pub mode: Mode,
     /// Wavelengths per sample (3 channels in RGB mode).
     pub lanes: usize,
+    /// How the samples were traced: in pixel packets (with or without their SIMD
+    /// kernels, and which) or one ray at a time (`Packets::describe`).
+    pub packets: &'static str,
 }
 
 /// The mode a scene renders in once `auto` is resolved.
@@ -287,7 +290,8 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
     for st in &tile_stats {
         stats.merge(st);
     }
-    RenderOutput { image, stats, elapsed: start.elapsed(), mode, lanes: if mode == Mode::Rgb { 3 } else { n } }
+    let packets = Packets::describe(packets.as_ref());
+    RenderOutput { image, stats, elapsed: start.elapsed(), mode, lanes: if mode == Mode::Rgb { 3 } else { n }, packets }
 }
 
 thread_local! {

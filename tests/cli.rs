@@ -129,6 +129,23 @@ fn showcase_renders_without_a_scene_and_stats_count_rays() {
         assert!(err.contains(k), "{err}");
     }
     assert!(out.exists());
+    // How the samples went: the showcase (three cheap objects) and Scene A in pixel
+    // packets with kernels, the sphereflake (a BVH) in packets asking the scene, and the
+    // dispersion scene one ray at a time.
+    assert!(err.contains("at 1 spp, pixel packets of 8, ") && err.contains("kernels"), "{err}");
+    for (scene, how) in [
+        ("scenes/dispersion.toml", "one ray at a time"),
+        ("scenes/peers/scene_a.toml", "pixel packets of 8, "),
+        ("scenes/sphereflake.toml", "pixel packets of 8, the scene's queries"),
+    ] {
+        let o =
+            run_ok(&["render", scene, "-o", out.to_str().unwrap(), "--width", "16", "--height", "12", "--stats", "-q"]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.lines().next().is_some_and(|l| l.contains(how)), "{scene}: {err}");
+        if scene.contains("scene_a") {
+            assert!(err.contains("kernels"), "{err}");
+        }
+    }
 }
 
 fn fails_with(args: &[&str], expect: &str) {

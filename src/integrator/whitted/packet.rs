@@ -181,6 +181,21 @@ impl Packets {
         Some(Packets { kernels, isa: Isa::detect(), scalar: false })
     }
 
+    /// How a render with `packets` traces its samples, for `--stats`.
+    pub fn describe(packets: Option<&Packets>) -> &'static str {
+        match packets {
+            None => "one ray at a time",
+            Some(p) if p.scalar => "pixel packets of 8, the scene's queries",
+            Some(p) => match p.isa {
+                #[cfg(target_arch = "x86_64")]
+                Isa::Avx512 => "pixel packets of 8, AVX-512 kernels",
+                #[cfg(target_arch = "x86_64")]
+                Isa::Avx2 => "pixel packets of 8, AVX2 kernels",
+                Isa::Base => "pixel packets of 8, kernels",
+            },
+        }
+    }
+
     /// The nearest hit of each ray of `mask` (`None` for a miss), object `skip[i]` not
     /// tested for lane i: per lane what `Scene::intersect_skipping` answers (and
     /// `Scene::intersect_from`, which answers the same). Returns the tests made.
