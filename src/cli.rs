@@ -206,14 +206,19 @@ pub enum Command {
         /// Worker threads (default: all cores).
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
         threads: Option<u32>,
-        /// Print rays by kind, intersection tests, time and rays per second, instance and
-        /// triangle counts, BVH build times, geometry and BVH memory, and peak memory.
+        /// Print how the samples were traced, rays by kind, intersection tests, time and rays
+        /// per second, instance and triangle counts, BVH build times, geometry and BVH
+        /// memory, and peak memory.
         #[arg(long)]
         stats: bool,
         /// Copy every mesh instance's triangles into world space (one mesh and BVH per
         /// material) before rendering, to measure what instancing saves.
         #[arg(long)]
         flatten: bool,
+        /// Trace every sample on its own, never in pixel packets: the same image bytes, to
+        /// measure what the packets save.
+        #[arg(long)]
+        no_packets: bool,
         /// No progress bar.
         #[arg(long, short)]
         quiet: bool,
@@ -405,7 +410,7 @@ fn check_output(output: &Path, allowed: &[&str]) -> Result<()> {
 /// Run a parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Render { scene, output, overrides, threads, stats, flatten, quiet } => {
+        Command::Render { scene, output, overrides, threads, stats, flatten, no_packets, quiet } => {
             check_output(&output, &["png", "exr"])?;
             debug_assert!(Format::from_path(&output).is_some());
             let start = std::time::Instant::now();
@@ -420,7 +425,7 @@ pub fn run(cli: Cli) -> Result<()> {
             let progress = !quiet && std::io::stderr().is_terminal();
             let out = render::try_render(
                 &sc,
-                &RenderOptions { threads: threads.map(|t| t as usize), progress, single_rays: false },
+                &RenderOptions { threads: threads.map(|t| t as usize), progress, single_rays: no_packets },
             )?;
             out.image.write(&output)?;
             if stats {

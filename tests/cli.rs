@@ -146,6 +146,14 @@ fn showcase_renders_without_a_scene_and_stats_count_rays() {
             assert!(err.contains("kernels"), "{err}");
         }
     }
+    // --no-packets: one ray at a time, the same bytes.
+    let (a, b) = (dir.path().join("a.exr"), dir.path().join("b.exr"));
+    let scene = "scenes/peers/scene_a.toml";
+    let small = ["--width", "24", "--height", "18", "--spp", "3", "--stats", "-q"];
+    run_ok(&[&["render", scene, "-o", a.to_str().unwrap()][..], &small[..]].concat());
+    let o = run_ok(&[&["render", scene, "-o", b.to_str().unwrap(), "--no-packets"][..], &small[..]].concat());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("spp, one ray at a time"));
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
 }
 
 fn fails_with(args: &[&str], expect: &str) {
