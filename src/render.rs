@@ -226,26 +226,8 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
             let (x0, x1) = (tx * TILE, ((tx + 1) * TILE).min(w));
             for (y, block_row) in (ty * TILE..((ty + 1) * TILE).min(h)).zip(block.chunks_exact_mut(TILE as usize)) {
                 for (x, slot) in (x0..x1).zip(block_row.iter_mut()) {
-                    let index = (y as u64) * (w as u64) + x as u64;
-                    let mut rng = Rng::for_pixel(s.seed, index);
-                    // Hero wavelengths come from a stream of their own, so that pixel
-                    // positions are the same under every wavelength strategy.
-                    let mut hero_rng = Rng::for_pixel(s.seed ^ HERO_STREAM, index);
                     let mut acc = [0.0f64; 3];
-                    // Wavelength offsets of the pixel's samples are stratified too: a random
-                    // rotation (Cranley-Patterson) of k/spp.
-                    let u0 = rng.next_f64();
-                    for k in 0..s.spp.max(1) {
-                        let (jx, jy) = if s.spp <= 1 { (0.5, 0.5) } else { (rng.next_f64(), rng.next_f64()) };
-                        let (cx, cy) = (k % cols, k / cols);
-                        let px = x as f64 + (cx as f64 + jx) / cols as f64;
-                        let py = y as f64 + (cy as f64 + jy) / rows as f64;
-                        // A hero wavelength is drawn afresh for every sample (Wilkie et al.
-                        // 2014); the other placements use the pixel's rotated offset.
-                        let u = match s.wavelength_sampling.placement {
-                            Placement::Hero if mode == Mode::Spectral => hero_rng.next_f64(),
-                            _ => (u0 + k as f64 / s.spp.max(1) as f64).fract(),
-                        };
+                    for (px, py, u) in PixelSamples::new(scene, mode, (cols, rows), x, y) {
                         repacket(&mut wl, &mut cmf, mode, n, u, s.wavelength_sampling);
                         let rgb = match scene.camera.ray(px, py, w, h) {
                             Some(ray) => to_linear_srgb_with(&wl, &tracer.radiance(&ray, &wl), &cmf),
@@ -292,6 +274,73 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
     }
     let packets = Packets::describe(packets.as_ref());
     RenderOutput { image, stats, elapsed: start.elapsed(), mode, lanes: if mode == Mode::Rgb { 3 } else { n }, packets }
+}
+
+/// The samples of pixel (x, y), in order: each one's continuous image position (one per
+/// stratum of `strata(spp)`, jittered, or the pixel's centre at 1 spp) and wavelength
+/// offset u. Every pixel draws from its own streams (seed, pixel index), so the samples
+/// are the same whatever thread or loop takes the pixel.
+struct PixelSamples {
+    rng: Rng,
+    /// Hero wavelengths come from a stream of their own, so that pixel positions are the
+    /// same under every wavelength strategy.
+    hero_rng: Rng,
+    hero: bool,
+    /// Wavelength offsets of the pixel's samples are stratified too: a random rotation
+    /// (Cranley-Patterson) of k/spp by u0.
+    u0: f64,
+    k: u32,
+    spp: u32,
+    jitter: bool,
+    cols: u32,
+    rows: u32,
+    x: f64,
+    y: f64,
+}
+
+impl PixelSamples {
+    /// The samples of pixel (x, y) of `scene` rendered in `mode`; `(cols, rows)` is
+    /// `strata(spp)`.
+    fn new(scene: &Scene, mode: Mode, (cols, rows): (u32, u32), x: u32, y: u32) -> Self {
+        let s = &scene.settings;
+        let index = (y as u64) * (s.width as u64) + x as u64;
+        let mut rng = Rng::for_pixel(s.seed, index);
+        let u0 = rng.next_f64();
+        PixelSamples {
+            rng,
+            hero_rng: Rng::for_pixel(s.seed ^ HERO_STREAM, index),
+            // A hero wavelength is drawn afresh for every sample (Wilkie et al. 2014); the
+            // other placements use the pixel's rotated offset.
+            hero: s.wavelength_sampling.placement == Placement::Hero && mode == Mode::Spectral,
+            u0,
+            k: 0,
+            spp: s.spp.max(1),
+            jitter: s.spp > 1,
+            cols,
+            rows,
+            x: x as f64,
+            y: y as f64,
+        }
+    }
+}
+
+impl Iterator for PixelSamples {
+    type Item = (f64, f64, f64);
+
+    #[inline]
+    fn next(&mut self) -> Option<(f64, f64, f64)> {
+        if self.k == self.spp {
+            return None;
+        }
+        let k = self.k;
+        self.k += 1;
+        let (jx, jy) = if self.jitter { (self.rng.next_f64(), self.rng.next_f64()) } else { (0.5, 0.5) };
+        let (cx, cy) = (k % self.cols, k / self.cols);
+        let px = self.x + (cx as f64 + jx) / self.cols as f64;
+        let py = self.y + (cy as f64 + jy) / self.rows as f64;
+        let u = if self.hero { self.hero_rng.next_f64() } else { (self.u0 + k as f64 / self.spp as f64).fract() };
+        Some((px, py, u))
+    }
 }
 
 thread_local! {
@@ -393,19 +442,7 @@ fn render_tile_packets<const L: usize>(
     for y in y0..y1 {
         for x in x0..x1 {
             let slot = ((y - y0) * TILE + (x - x0)) as usize;
-            let index = (y as u64) * (w as u64) + x as u64;
-            let mut rng = Rng::for_pixel(s.seed, index);
-            let mut hero_rng = Rng::for_pixel(s.seed ^ HERO_STREAM, index);
-            let u0 = rng.next_f64();
-            for k in 0..spp {
-                let (jx, jy) = if s.spp <= 1 { (0.5, 0.5) } else { (rng.next_f64(), rng.next_f64()) };
-                let (cx, cy) = (k % cols, k / cols);
-                let px = x as f64 + (cx as f64 + jx) / cols as f64;
-                let py = y as f64 + (cy as f64 + jy) / rows as f64;
-                let u = match s.wavelength_sampling.placement {
-                    Placement::Hero if mode == Mode::Spectral => hero_rng.next_f64(),
-                    _ => (u0 + k as f64 / spp as f64).fract(),
-                };
+            for (px, py, u) in PixelSamples::new(scene, mode, (cols, rows), x, y) {
                 repacket(&mut wls[count], &mut cmfs[count], mode, n, u, s.wavelength_sampling);
                 slots[count] = slot;
                 (xs[count], ys[count]) = (px, py);

@@ -100,33 +100,25 @@ fn rays_do_not_allocate_and_renders_allocate_per_tile() {
     // The scenes above exercised shadow, reflected and refracted rays.
     assert!(kinds.shadow > 0 && kinds.reflected > 0 && kinds.refracted > 0, "{kinds:?}");
 
-    // Per render: allocations grow with the tiles (rayon's jobs), not
-    // with the rays. 4× the pixels adds 12 tiles of 16×16 and some 20 000 rays here.
-    let mut sc = load("dispersion.toml");
-    let opts = RenderOptions { threads: Some(1), progress: false, single_rays: false };
-    let mut allocs = |w: u32, h: u32| {
-        sc.settings.width = w;
-        sc.settings.height = h;
-        let before = ALL.load(Ordering::Relaxed);
-        let out = render::render(&sc, &opts);
-        (ALL.load(Ordering::Relaxed) - before, out.stats.rays())
-    };
-    let (small, rays_small) = allocs(32, 32);
-    let (large, rays_large) = allocs(64, 64);
-    let extra_tiles = 16 - 4;
-    assert!(rays_large - rays_small > 3 * 3072, "{rays_small} {rays_large}");
+    // Per render: allocations grow with the tiles (rayon's jobs), not with the rays. 4×
+    // the pixels adds 12 tiles of 16×16 and some 20 000 rays in the dispersion scene (one
+    // ray at a time); the same in pixel packets (the peers' Scene A: glass over a
+    // checkerboard, at 4 spp), whose levels are made once per thread, in both modes.
+    let mut scene_a = load("peers/scene_a.toml");
+    scene_a.settings.spp = 4;
     assert!(
-        large - small <= 4 * extra_tiles,
-        "{small} allocations for 4 tiles, {large} for 16 (rays: {rays_small}, {rays_large})"
+        prism::integrator::Packets::new(&scene_a, 3).is_some()
+            && prism::integrator::Packets::new(&scene_a, 8).is_some()
     );
-
-    // The same in pixel packets (the peers' Scene A: glass over a checkerboard), whose
-    // levels are made once per thread, in both modes.
-    let mut sc = load("peers/scene_a.toml");
-    sc.settings.spp = 4;
-    assert!(prism::integrator::Packets::new(&sc, 3).is_some() && prism::integrator::Packets::new(&sc, 8).is_some());
-    for mode in [prism::scene::RenderMode::Rgb, prism::scene::RenderMode::Spectral] {
-        sc.settings.mode = mode;
+    let mut spectral_a = scene_a.clone();
+    spectral_a.settings.mode = prism::scene::RenderMode::Spectral;
+    scene_a.settings.mode = prism::scene::RenderMode::Rgb;
+    for (name, mut sc, rays_per_pixel) in [
+        ("dispersion", load("dispersion.toml"), 3),
+        ("Scene A, RGB", scene_a, 12),
+        ("Scene A, spectral", spectral_a, 12),
+    ] {
+        let opts = RenderOptions { threads: Some(1), progress: false, single_rays: false };
         let mut allocs = |w: u32, h: u32| {
             sc.settings.width = w;
             sc.settings.height = h;
@@ -136,10 +128,11 @@ fn rays_do_not_allocate_and_renders_allocate_per_tile() {
         };
         let (small, rays_small) = allocs(32, 32);
         let (large, rays_large) = allocs(64, 64);
-        assert!(rays_large - rays_small > 4 * 3 * 3072, "{mode:?}: {rays_small} {rays_large}");
+        let extra_tiles = 16 - 4;
+        assert!(rays_large - rays_small > rays_per_pixel * 3072, "{name}: {rays_small} {rays_large}");
         assert!(
             large - small <= 4 * extra_tiles,
-            "{mode:?}: {small} allocations for 4 tiles, {large} for 16 (rays: {rays_small}, {rays_large})"
+            "{name}: {small} allocations for 4 tiles, {large} for 16 (rays: {rays_small}, {rays_large})"
         );
     }
 }
