@@ -131,6 +131,53 @@ impl Soa {
     }
 }
 
+/// `$name`, which runs the lane-wise kernel `$lanes` (an `#[inline(always)]` function)
+/// in the version compiled for the machine (`Isa`): with AVX-512 or AVX2 enabled, where
+/// the compiler spreads its lane loops over 8 or 4 f64 lanes an instruction, or the
+/// baseline's 2. Every version does the same IEEE operations (Rust never fuses a
+/// multiply and an add on its own), so all give the same bits.
+macro_rules! isa_dispatch {
+    ($(#[$doc:meta])* fn $name:ident $(<const $g:ident: usize>)? ($($a:ident: $t:ty),*) $(-> $r:ty)? = $lanes:ident;) => {
+        $(#[$doc])*
+        #[inline]
+        fn $name $(<const $g: usize>)? (isa: Isa, $($a: $t),*) $(-> $r)? {
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx512f,avx512vl,avx512dq")]
+            unsafe fn avx512 $(<const $g: usize>)? ($($a: $t),*) $(-> $r)? {
+                $lanes($($a),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2")]
+            unsafe fn avx2 $(<const $g: usize>)? ($($a: $t),*) $(-> $r)? {
+                $lanes($($a),*)
+            }
+            match isa {
+                // SAFETY: `Isa::detect` chose these versions only where the CPU has the
+                // features.
+                #[cfg(target_arch = "x86_64")]
+                Isa::Avx512 => unsafe { avx512 $(::<$g>)? ($($a),*) },
+                #[cfg(target_arch = "x86_64")]
+                Isa::Avx2 => unsafe { avx2 $(::<$g>)? ($($a),*) },
+                Isa::Base => $lanes($($a),*),
+            }
+        }
+    };
+}
+
+isa_dispatch! {
+    /// The nearest hit of each ray of `mask` (`None` for a miss), object `skip[i]` not
+    /// tested for lane i: per lane what `Scene::intersect_skipping` answers (and
+    /// `Scene::intersect_from`, which answers the same). Returns the tests made.
+    fn nearest_isa(kernels: &[(u32, Kernel)], rays: &[Ray; K], mask: Mask, skip: &[u32; K], out: &mut [Option<SceneHit>; K]) -> u64 = nearest_lanes;
+}
+
+isa_dispatch! {
+    /// Per lane of `mask`, whether anything lies on ray i of `rays` before `t_max[i]`
+    /// (object `skip[i]` not tested): what `Scene::occluded_hinted` answers. Returns the
+    /// blocked lanes and the tests made.
+    fn occluded_isa(kernels: &[(u32, Kernel)], rays: &Soa, mask: Mask, t_max: &[f64; K], skip: &[u32; K]) -> (Mask, u64) = occluded_lanes;
+}
+
 impl Packets {
     /// Packets for samples of `lanes` lanes in `scene`: at most `PACKET_MAX_WAVELENGTHS`
     /// lanes, no dispersive index and a depth within `PACKET_MAX_DEPTH`, else `None` (the
@@ -196,124 +243,76 @@ impl Packets {
         }
     }
 
-    /// The nearest hit of each ray of `mask` (`None` for a miss), object `skip[i]` not
-    /// tested for lane i: per lane what `Scene::intersect_skipping` answers (and
-    /// `Scene::intersect_from`, which answers the same). Returns the tests made.
+    /// `nearest_isa` with the kernels of the scene.
     #[inline]
     fn nearest(&self, rays: &[Ray; K], mask: Mask, skip: &[u32; K], out: &mut [Option<SceneHit>; K]) -> u64 {
-        match self.isa {
-            // SAFETY: `Isa::detect` chose these versions only where the CPU has the features.
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => unsafe { self.nearest_avx512(rays, mask, skip, out) },
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => unsafe { self.nearest_avx2(rays, mask, skip, out) },
-            Isa::Base => self.nearest_lanes(rays, mask, skip, out),
-        }
+        nearest_isa(self.isa, &self.kernels, rays, mask, skip, out)
     }
 
-    /// Per lane of `mask`, whether anything lies on ray i of `rays` before `t_max[i]` (object
-    /// `skip[i]` not tested): what `Scene::occluded_hinted` answers. Returns the blocked
-    /// lanes and the tests made.
+    /// `occluded_isa` with the kernels of the scene.
     #[inline]
     fn occluded(&self, rays: &Soa, mask: Mask, t_max: &[f64; K], skip: &[u32; K]) -> (Mask, u64) {
-        match self.isa {
-            // SAFETY: as in `nearest`.
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => unsafe { self.occluded_avx512(rays, mask, t_max, skip) },
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => unsafe { self.occluded_avx2(rays, mask, t_max, skip) },
-            Isa::Base => self.occluded_lanes(rays, mask, t_max, skip),
+        occluded_isa(self.isa, &self.kernels, rays, mask, t_max, skip)
+    }
+}
+
+/// `nearest_isa`, written lane-wise for the compiler to vectorise.
+#[inline(always)]
+fn nearest_lanes(
+    kernels: &[(u32, Kernel)],
+    rays: &[Ray; K],
+    mask: Mask,
+    skip: &[u32; K],
+    out: &mut [Option<SceneHit>; K],
+) -> u64 {
+    let s = Soa::new(rays, mask);
+    let mut t = [f64::INFINITY; K];
+    let mut obj = [u32::MAX; K];
+    let mut prim = [0u32; K];
+    let mut tests = 0u64;
+    for &(id, ref k) in kernels {
+        let mut want: Mask = 0;
+        for i in 0..K {
+            want |= Mask::from(mask & (1 << i) != 0 && skip[i] != id) << i;
+        }
+        if want == 0 {
+            continue;
+        }
+        tests += u64::from(want.count_ones());
+        let (hit, th, face) = test(k, &s, &t, want);
+        for i in 0..K {
+            if want & hit & (1 << i) != 0 {
+                t[i] = th[i];
+                obj[i] = id;
+                prim[i] = face[i];
+            }
         }
     }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512vl,avx512dq")]
-    unsafe fn nearest_avx512(
-        &self,
-        rays: &[Ray; K],
-        mask: Mask,
-        skip: &[u32; K],
-        out: &mut [Option<SceneHit>; K],
-    ) -> u64 {
-        self.nearest_lanes(rays, mask, skip, out)
+    for i in lanes(u64::from(mask)) {
+        out[i] = (obj[i] != u32::MAX)
+            .then(|| SceneHit { hit: Hit { t: t[i], uv: [0.0; 2], prim: prim[i] }, object: obj[i] });
     }
+    tests
+}
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn nearest_avx2(
-        &self,
-        rays: &[Ray; K],
-        mask: Mask,
-        skip: &[u32; K],
-        out: &mut [Option<SceneHit>; K],
-    ) -> u64 {
-        self.nearest_lanes(rays, mask, skip, out)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512vl,avx512dq")]
-    unsafe fn occluded_avx512(&self, rays: &Soa, mask: Mask, t_max: &[f64; K], skip: &[u32; K]) -> (Mask, u64) {
-        self.occluded_lanes(rays, mask, t_max, skip)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn occluded_avx2(&self, rays: &Soa, mask: Mask, t_max: &[f64; K], skip: &[u32; K]) -> (Mask, u64) {
-        self.occluded_lanes(rays, mask, t_max, skip)
-    }
-
-    /// `nearest`, written lane-wise for the compiler to vectorise.
-    #[inline(always)]
-    fn nearest_lanes(&self, rays: &[Ray; K], mask: Mask, skip: &[u32; K], out: &mut [Option<SceneHit>; K]) -> u64 {
-        let s = Soa::new(rays, mask);
-        let mut t = [f64::INFINITY; K];
-        let mut obj = [u32::MAX; K];
-        let mut prim = [0u32; K];
-        let mut tests = 0u64;
-        for &(id, ref k) in &self.kernels {
-            let mut want: Mask = 0;
-            for i in 0..K {
-                want |= Mask::from(mask & (1 << i) != 0 && skip[i] != id) << i;
-            }
-            if want == 0 {
-                continue;
-            }
-            tests += u64::from(want.count_ones());
-            let (hit, th, face) = test(k, &s, &t, want);
-            for i in 0..K {
-                if want & hit & (1 << i) != 0 {
-                    t[i] = th[i];
-                    obj[i] = id;
-                    prim[i] = face[i];
-                }
-            }
+/// `occluded_isa`, written lane-wise for the compiler to vectorise.
+#[inline(always)]
+fn occluded_lanes(kernels: &[(u32, Kernel)], s: &Soa, mask: Mask, t_max: &[f64; K], skip: &[u32; K]) -> (Mask, u64) {
+    let mut blocked: Mask = 0;
+    let mut tests = 0u64;
+    for &(id, ref k) in kernels {
+        let mut want: Mask = 0;
+        for i in 0..K {
+            want |= Mask::from(mask & !blocked & (1 << i) != 0 && skip[i] != id) << i;
         }
-        for i in lanes(u64::from(mask)) {
-            out[i] = (obj[i] != u32::MAX)
-                .then(|| SceneHit { hit: Hit { t: t[i], uv: [0.0; 2], prim: prim[i] }, object: obj[i] });
+        if want == 0 {
+            continue;
         }
-        tests
+        tests += u64::from(want.count_ones());
+        let (hit, _, _) = test(k, s, t_max, want);
+        blocked |= hit & want;
     }
-
-    /// `occluded`, written lane-wise for the compiler to vectorise.
-    #[inline(always)]
-    fn occluded_lanes(&self, s: &Soa, mask: Mask, t_max: &[f64; K], skip: &[u32; K]) -> (Mask, u64) {
-        let mut blocked: Mask = 0;
-        let mut tests = 0u64;
-        for &(id, ref k) in &self.kernels {
-            let mut want: Mask = 0;
-            for i in 0..K {
-                want |= Mask::from(mask & !blocked & (1 << i) != 0 && skip[i] != id) << i;
-            }
-            if want == 0 {
-                continue;
-            }
-            tests += u64::from(want.count_ones());
-            let (hit, _, _) = test(k, s, t_max, want);
-            blocked |= hit & want;
-        }
-        (blocked, tests)
-    }
+    (blocked, tests)
 }
 
 impl Isa {
@@ -685,31 +684,17 @@ fn feelers_lanes<const L: usize>(lit: &Lit<L>, src: Source, e: &[[f64; K]; L], o
     }
 }
 
+isa_dispatch! {
+    /// `feelers_lanes` in the machine's version.
+    fn feelers_isa<const L: usize>(lit: &Lit<L>, src: Source, e: &[[f64; K]; L], out: &mut Feelers<L>) = feelers_lanes;
+}
+
 impl Packets {
     /// `feelers_lanes`, in the machine's compiled version.
     #[inline]
     fn feelers<const L: usize>(&self, lit: &Lit<L>, src: Source, e: &[[f64; K]; L], out: &mut Feelers<L>) {
-        match self.isa {
-            // SAFETY: as in `nearest`.
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => unsafe { feelers_avx512(lit, src, e, out) },
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => unsafe { feelers_avx2(lit, src, e, out) },
-            Isa::Base => feelers_lanes(lit, src, e, out),
-        }
+        feelers_isa(self.isa, lit, src, e, out)
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx512dq")]
-unsafe fn feelers_avx512<const L: usize>(lit: &Lit<L>, src: Source, e: &[[f64; K]; L], out: &mut Feelers<L>) {
-    feelers_lanes(lit, src, e, out)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn feelers_avx2<const L: usize>(lit: &Lit<L>, src: Source, e: &[[f64; K]; L], out: &mut Feelers<L>) {
-    feelers_lanes(lit, src, e, out)
 }
 
 /// `Pinhole::ray` lane-wise: the camera rays through pixel positions (x[i], y[i]) of a
@@ -734,30 +719,16 @@ fn pinhole_lanes(cam: &Pinhole, x: &[f64; K], y: &[f64; K], width: u32, height: 
     }
 }
 
+isa_dispatch! {
+    /// `pinhole_lanes` in the machine's version.
+    fn pinhole_isa(cam: &Pinhole, x: &[f64; K], y: &[f64; K], width: u32, height: u32, out: &mut [Ray; K]) = pinhole_lanes;
+}
+
 impl Packets {
     /// The pinhole camera's rays through (x[i], y[i]), every lane: `Pinhole::ray` each.
     pub fn pinhole_rays(&self, cam: &Pinhole, x: &[f64; K], y: &[f64; K], width: u32, height: u32, out: &mut [Ray; K]) {
-        match self.isa {
-            // SAFETY: as in `nearest`.
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => unsafe { pinhole_avx512(cam, x, y, width, height, out) },
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => unsafe { pinhole_avx2(cam, x, y, width, height, out) },
-            Isa::Base => pinhole_lanes(cam, x, y, width, height, out),
-        }
+        pinhole_isa(self.isa, cam, x, y, width, height, out)
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx512dq")]
-unsafe fn pinhole_avx512(cam: &Pinhole, x: &[f64; K], y: &[f64; K], width: u32, height: u32, out: &mut [Ray; K]) {
-    pinhole_lanes(cam, x, y, width, height, out)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn pinhole_avx2(cam: &Pinhole, x: &[f64; K], y: &[f64; K], width: u32, height: u32, out: &mut [Ray; K]) {
-    pinhole_lanes(cam, x, y, width, height, out)
 }
 
 /// The arrays one level of the packet recursion works in, kept from packet to packet
