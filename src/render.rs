@@ -188,9 +188,8 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
         None
     };
     let start = Instant::now();
-    // Pixel packets where their kernels cover the scene.
+    // Pixel packets wherever they serve the scene (`Packets::new`).
     let packets = if opts.single_rays { None } else { Packets::new(scene, L) };
-    let (cols, rows) = strata(s.spp.max(1));
     // Each tile writes its pixels into a block of its own in a tile-major buffer (so the
     // jobs hold disjoint slices, and nothing is allocated per tile), copied into the
     // image's rows after. Per-tile vectors of (x, y, pixel), scattered by one thread at
@@ -212,42 +211,9 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
             let ti = ti as u32;
             let (tx, ty) = (ti % tiles_x, ti / tiles_x);
             let mut tracer = Whitted::new(scene, NoTree);
-            if let Some(pk) = &packets {
-                render_tile_packets::<L>(scene, pk, &mut tracer, mode, n, tx, ty, block);
-                if let Some(b) = &bar {
-                    b.inc(1);
-                }
-                return tracer.stats;
-            }
-            // One packet per tile, redrawn in place for every sample.
-            let mut wl = packet::<L>(mode, n, 0.5, s.wavelength_sampling);
-            let mut cmf = [[0.0; 3]; L];
-            // Row y of the tile is row y − ty·TILE of its block, TILE pixels from x = tx·TILE.
-            let (x0, x1) = (tx * TILE, ((tx + 1) * TILE).min(w));
-            for (y, block_row) in (ty * TILE..((ty + 1) * TILE).min(h)).zip(block.chunks_exact_mut(TILE as usize)) {
-                for (x, slot) in (x0..x1).zip(block_row.iter_mut()) {
-                    let mut acc = [0.0f64; 3];
-                    for (px, py, u) in PixelSamples::new(scene, mode, (cols, rows), x, y) {
-                        repacket(&mut wl, &mut cmf, mode, n, u, s.wavelength_sampling);
-                        let rgb = match scene.camera.ray(px, py, w, h) {
-                            Some(ray) => to_linear_srgb_with(&wl, &tracer.radiance(&ray, &wl), &cmf),
-                            None => to_linear_srgb_with(&wl, &scene.settings.background.sample(&wl), &cmf),
-                        };
-                        for c in 0..3 {
-                            acc[c] += rgb[c];
-                        }
-                    }
-                    let inv = 1.0 / s.spp.max(1) as f64;
-                    let px = acc.map(|v| {
-                        let v = v * inv;
-                        if v.is_finite() {
-                            v as f32
-                        } else {
-                            0.0
-                        }
-                    });
-                    *slot = px;
-                }
+            match &packets {
+                Some(pk) => render_tile_packets::<L>(scene, pk, &mut tracer, mode, n, tx, ty, block),
+                None => render_tile::<L>(scene, &mut tracer, mode, n, tx, ty, block),
             }
             if let Some(b) = &bar {
                 b.inc(1);
@@ -274,6 +240,58 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
     }
     let packets = Packets::describe(packets.as_ref());
     RenderOutput { image, stats, elapsed: start.elapsed(), mode, lanes: if mode == Mode::Rgb { 3 } else { n }, packets }
+}
+
+/// A pixel's value from the sum `acc` of its `spp` samples' linear sRGB: their mean,
+/// 0 where it is not finite.
+#[inline]
+fn pixel_value(acc: [f64; 3], spp: u32) -> [f32; 3] {
+    let inv = 1.0 / spp as f64;
+    acc.map(|v| {
+        let v = v * inv;
+        if v.is_finite() {
+            v as f32
+        } else {
+            0.0
+        }
+    })
+}
+
+/// One tile (`tx`, `ty`) of a render, one ray at a time, into its `block` (row y of the
+/// tile is row y − ty·TILE of the block, TILE pixels from x = tx·TILE).
+#[allow(clippy::too_many_arguments)]
+fn render_tile<const L: usize>(
+    scene: &Scene,
+    tracer: &mut Whitted<NoTree>,
+    mode: Mode,
+    n: usize,
+    tx: u32,
+    ty: u32,
+    block: &mut [[f32; 3]],
+) {
+    let s = &scene.settings;
+    let (w, h) = (s.width, s.height);
+    let strata = strata(s.spp.max(1));
+    // One packet per tile, redrawn in place for every sample.
+    let mut wl = packet::<L>(mode, n, 0.5, s.wavelength_sampling);
+    let mut cmf = [[0.0; 3]; L];
+    let (x0, x1) = (tx * TILE, ((tx + 1) * TILE).min(w));
+    for (y, block_row) in (ty * TILE..((ty + 1) * TILE).min(h)).zip(block.chunks_exact_mut(TILE as usize)) {
+        for (x, slot) in (x0..x1).zip(block_row.iter_mut()) {
+            let mut acc = [0.0f64; 3];
+            for (px, py, u) in PixelSamples::new(scene, mode, strata, x, y) {
+                repacket(&mut wl, &mut cmf, mode, n, u, s.wavelength_sampling);
+                let rgb = match scene.camera.ray(px, py, w, h) {
+                    Some(ray) => to_linear_srgb_with(&wl, &tracer.radiance(&ray, &wl), &cmf),
+                    None => to_linear_srgb_with(&wl, &scene.settings.background.sample(&wl), &cmf),
+                };
+                for c in 0..3 {
+                    acc[c] += rgb[c];
+                }
+            }
+            *slot = pixel_value(acc, s.spp.max(1));
+        }
+    }
 }
 
 /// The samples of pixel (x, y), in order: each one's continuous image position (one per
@@ -378,7 +396,7 @@ fn render_tile_packets<const L: usize>(
     let s = &scene.settings;
     let (w, h) = (s.width, s.height);
     let spp = s.spp.max(1);
-    let (cols, rows) = strata(spp);
+    let strata = strata(spp);
     let (x0, x1) = (tx * TILE, ((tx + 1) * TILE).min(w));
     let (y0, y1) = (ty * TILE, ((ty + 1) * TILE).min(h));
     // Per pixel of the tile (row-major in its block), the running sum of its samples.
@@ -442,7 +460,7 @@ fn render_tile_packets<const L: usize>(
     for y in y0..y1 {
         for x in x0..x1 {
             let slot = ((y - y0) * TILE + (x - x0)) as usize;
-            for (px, py, u) in PixelSamples::new(scene, mode, (cols, rows), x, y) {
+            for (px, py, u) in PixelSamples::new(scene, mode, strata, x, y) {
                 repacket(&mut wls[count], &mut cmfs[count], mode, n, u, s.wavelength_sampling);
                 slots[count] = slot;
                 (xs[count], ys[count]) = (px, py);
@@ -458,18 +476,10 @@ fn render_tile_packets<const L: usize>(
     mask = camera_rays(&xs, &ys, count, &mut rays);
     flush(scene, pk, tracer, &mut levels, &mut acc, &slots, &wls, &cmfs, &rays, mask, count);
     give_levels(levels);
-    let inv = 1.0 / spp as f64;
     for y in y0..y1 {
         for x in x0..x1 {
             let slot = ((y - y0) * TILE + (x - x0)) as usize;
-            block[slot] = acc[slot].map(|v| {
-                let v = v * inv;
-                if v.is_finite() {
-                    v as f32
-                } else {
-                    0.0
-                }
-            });
+            block[slot] = pixel_value(acc[slot], spp);
         }
     }
 }

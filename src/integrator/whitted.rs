@@ -135,7 +135,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
                 max_depth: s.max_depth,
                 min_weight: s.min_weight.max(f64::from_bits(1)),
                 split_tolerance: s.split_tolerance,
-                transparent_shadows: !s.opaque_shadows && scene.materials.iter().any(|m| m.is_transparent()),
+                transparent_shadows: scene.transparent_shadows(),
             },
             stats: Stats::default(),
             sink,
@@ -232,16 +232,49 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         };
         let si = scene.surface(ray, &sh);
         self.sink.hit(node, Some(&si));
-        let mut l = self.shade(ray, &si, wl, depth, weight, media, node);
-        // Beer-Lambert over this ray's own segment, when it travels inside an absorbing
-        // medium.
-        if let Some(o) = media.top() {
-            if let Some(a) = &self.material_of(o).absorption {
-                l *= (a.alpha(wl) * (si.t * ray.dir.length())).exp_neg();
-            }
-        }
-        let l = l.map(fp::sanitize);
+        let l = self.shade(ray, &si, wl, depth, weight, media, node);
+        let l = self.absorbed(l, ray, si.t, &media, wl).map(fp::sanitize);
         self.sink.close(node, wl, &l);
+        l
+    }
+
+    /// `l`, the radiance a ray brings back over its segment of `t` (ray parameter) inside
+    /// the innermost medium of `media`, after Beer-Lambert attenuation when that medium
+    /// absorbs.
+    #[inline]
+    fn absorbed<const L: usize>(
+        &self,
+        l: SampledSpectrum<L>,
+        ray: &Ray,
+        t: f64,
+        media: &MediumStack,
+        wl: &SampledWavelengths<L>,
+    ) -> SampledSpectrum<L> {
+        match media.top().and_then(|o| self.material_of(o).absorption.as_ref()) {
+            Some(a) => l * (a.alpha(wl) * (t * ray.dir.length())).exp_neg(),
+            None => l,
+        }
+    }
+
+    /// What a surface of material `m` with diffuse colour `cd` sends back before any light
+    /// is counted: its ambient term and its emission. Without an ambient coefficient
+    /// (mirrors, glass) the ambient light is not looked up: the term would be +0 in every
+    /// lane, as `zero()` is.
+    #[inline(always)]
+    fn unlit<const L: usize>(
+        &self,
+        m: &Material,
+        cd: SampledSpectrum<L>,
+        wl: &SampledWavelengths<L>,
+    ) -> SampledSpectrum<L> {
+        let mut l = if m.ambient.is_zero() {
+            SampledSpectrum::zero()
+        } else {
+            m.ambient.sample(wl) * cd * self.scene.settings.ambient.sample(wl)
+        };
+        if !m.emission.is_zero() {
+            l += m.emission.sample(wl);
+        }
         l
     }
 
@@ -383,8 +416,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         if !self.keeps(wt.max_in(group) * wl.share(group)) {
             return;
         }
-        let ray_t = Ray::new(si.spawn(n, dir), dir);
-        let skip = self.scene.skip_leaving(si.object, si.n, dir);
+        let (ray_t, skip) = self.scene.ray_leaving(si, n, dir);
         if L > 1 && group.count_ones() == 1 {
             // One wavelength on its own: trace it as a one-lane packet, so its subtree does
             // one lane's arithmetic instead of L masked lanes'.
@@ -470,16 +502,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         let d = ray.dir.normalize();
         let v = -d;
         let cd = m.diffuse.at(si.uv).sample(wl);
-        // Without an ambient coefficient (mirrors, glass) the ambient light is not looked up:
-        // the term would be +0 in every lane, as `zero()` is.
-        let mut l = if m.ambient.is_zero() {
-            SampledSpectrum::zero()
-        } else {
-            m.ambient.sample(wl) * cd * scene.settings.ambient.sample(wl)
-        };
-        if !m.emission.is_zero() {
-            l += m.emission.sample(wl);
-        }
+        let mut l = self.unlit(m, cd, wl);
 
         // Direct light: a shadow feeler to every light.
         let has_phong = !m.diffuse.is_zero() || !m.specular.is_zero();
@@ -558,13 +581,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         if transparent {
             let eval = |i: usize| fresnel_refract(m.fresnel, d, n, cos_i, n1[i], n2[i]);
             if uniform {
-                let (f, t) = eval(0);
-                let pass = if t.is_some() { 1.0 - f } else { 0.0 };
-                for i in 0..L {
-                    kr[i] += rt[i] * f;
-                    kt[i] = rt[i] * pass;
-                }
-                shared_dir = t;
+                shared_dir = fresnel_terms(eval(0), &rt, &mut kr, &mut kt);
             } else {
                 for i in 0..L {
                     if wl.is_active(i) {
@@ -582,21 +599,14 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         // dispersive interface carries only its lanes' share of the sample.
         let wr = weight * kr;
         if self.keeps(wr.max_in(wl.mask) * wl.share(wl.mask)) {
-            let r = snell::reflect(d, n);
-            let ray_r = Ray::new(si.spawn(n, r), r);
-            let skip = scene.skip_leaving(si.object, si.n, r);
+            let (ray_r, skip) = scene.ray_leaving(si, n, snell::reflect(d, n));
             let lr = self.trace(&ray_r, wl, RayKind::Reflected, depth + 1, wr, media, Some(node), skip);
             l += kr * lr;
         }
 
         // Refracted ray(s), grouped by direction.
         if transparent {
-            let mut pending = wl.mask;
-            for i in 0..L {
-                if kt[i] <= 0.0 {
-                    pending &= !(1 << i);
-                }
-            }
+            let pending = refracting(&kt, wl.mask);
             let wt = weight * kt;
             let mut lt = SampledSpectrum::zero();
             if uniform {
@@ -610,6 +620,37 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         }
         l
     }
+}
+
+/// At an interface whose indices are one value in every lane: with `fr` the reflectance
+/// and refracted direction (`fresnel_refract`), each lane's reflection `kr` gains r_t·F and
+/// its transmission `kt` is r_t·(1 − F) (0 under total internal reflection), `rt` the
+/// material's r_t; returns the direction.
+#[inline(always)]
+fn fresnel_terms<const L: usize>(
+    (f, t): (f64, Option<Vec3>),
+    rt: &SampledSpectrum<L>,
+    kr: &mut SampledSpectrum<L>,
+    kt: &mut SampledSpectrum<L>,
+) -> Option<Vec3> {
+    let pass = if t.is_some() { 1.0 - f } else { 0.0 };
+    for i in 0..L {
+        kr[i] += rt[i] * f;
+        kt[i] = rt[i] * pass;
+    }
+    t
+}
+
+/// The lanes of `mask` that refract some light (k_t > 0).
+#[inline(always)]
+fn refracting<const L: usize>(kt: &SampledSpectrum<L>, mask: u64) -> u64 {
+    let mut pending = mask;
+    for i in 0..L {
+        if kt[i] <= 0.0 {
+            pending &= !(1 << i);
+        }
+    }
+    pending
 }
 
 /// The reflectance F and the refracted direction (none under total internal reflection)

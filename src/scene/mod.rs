@@ -244,6 +244,18 @@ fn enclosing_sphere(o: &Object, world: Aabb) -> Option<Sphere> {
     (r.is_finite() && c.is_finite() && r > 0.0).then(|| Sphere::new(c, r * (1.0 + fp::ENCLOSING_SPHERE_WIDEN_REL)))
 }
 
+/// What a ray leaving an object's surface knows of meeting it again
+/// (`Scene::never_returns`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Leaving {
+    /// A plane, polygon or triangle: never.
+    Flat,
+    /// A sphere, box or polyhedron (under any affine map): never when it leaves outwards.
+    Convex,
+    /// Any other shape: it may.
+    Other,
+}
+
 /// A scene ready to render.
 #[derive(Clone, Debug)]
 pub struct Scene {
@@ -632,11 +644,29 @@ impl Scene {
     /// (`SurfaceInteraction::spawn`), so a test of the object would find nothing.
     #[inline]
     pub fn never_returns(&self, i: u32, n: Vec3, dir: Vec3) -> bool {
-        match self.objects[i as usize].shape {
-            Shape::Plane(_) | Shape::Polygon(_) | Shape::Triangle(_) | Shape::MeshTriangle(_) => true,
-            Shape::Sphere(_) | Shape::Box(_) | Shape::Polyhedron(_) => n.dot(dir) > 0.0,
-            _ => false,
+        match self.leaving(i) {
+            Leaving::Flat => true,
+            Leaving::Convex => n.dot(dir) > 0.0,
+            Leaving::Other => false,
         }
+    }
+
+    /// Which rule of `never_returns` object `i` follows: a flat object, a convex solid, or
+    /// neither.
+    #[inline]
+    pub fn leaving(&self, i: u32) -> Leaving {
+        match self.objects[i as usize].shape {
+            Shape::Plane(_) | Shape::Polygon(_) | Shape::Triangle(_) | Shape::MeshTriangle(_) => Leaving::Flat,
+            Shape::Sphere(_) | Shape::Box(_) | Shape::Polyhedron(_) => Leaving::Convex,
+            _ => Leaving::Other,
+        }
+    }
+
+    /// Whether shadow feelers pass through transparent objects, attenuated: the scene
+    /// does not ask for opaque shadows and has something transparent (else any hit
+    /// blocks a feeler).
+    pub fn transparent_shadows(&self) -> bool {
+        !self.settings.opaque_shadows && self.materials.iter().any(|m| m.is_transparent())
     }
 
     /// The object a ray leaving object `i` (outward normal `n`, direction `dir`) can skip:
@@ -648,6 +678,14 @@ impl Scene {
         } else {
             u32::MAX
         }
+    }
+
+    /// The ray leaving the surface at `si` along `dir` (`n`: the normal on `dir`'s side),
+    /// its origin pushed off the surface (`SurfaceInteraction::spawn`), and the object it
+    /// can skip (`skip_leaving`).
+    #[inline]
+    pub fn ray_leaving(&self, si: &SurfaceInteraction, n: Vec3, dir: Vec3) -> (Ray, u32) {
+        (Ray::new(si.spawn(n, dir), dir), self.skip_leaving(si.object, si.n, dir))
     }
 
     /// The surface record at a hit.

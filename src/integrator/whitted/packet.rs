@@ -12,19 +12,19 @@
 //! the shading is each lane's own, the same operations on the same values as
 //! `Whitted::shade`, so a render is the same bits with packets or without
 //! (`render::tests`). Lanes whose path the packet does not follow (a refracted ray of part
-//! of a colour's channels, a ray inside a transparent object towards a light when
-//! shadows are transparent) go to the one-ray trace.
+//! of a colour's channels, a feeler where shadows pass through transparent objects, the
+//! rays of a packet of one or two) go to the one-ray code.
 //!
 //! Each lane carries its own sample's wavelengths (in RGB mode the three channels). Used
 //! for scenes without dispersion, in RGB mode or with at most `PACKET_MAX_WAVELENGTHS`
 //! wavelengths (`Packets::new`). The kernels cover scenes small enough to be tested in
 //! order (no BVH: `SCENE_LINEAR_MAX_OBJECTS`) of untransformed spheres, untransformed
-//! planes and boxes under any transform; elsewhere each lane asks the scene's one-ray
-//! queries (its BVH walk), and the packet still shares the light loop's arithmetic
-//! (`feelers_lanes`), the camera rays and its levels' arrays.
+//! planes and boxes under any transform; elsewhere, in scenes whose shadows are opaque,
+//! each lane asks the scene's one-ray queries (its BVH walk), and the packet still shares
+//! the light loop's arithmetic (`feelers_lanes`), the camera rays and its levels' arrays.
 
 use super::split::lanes;
-use super::{fresnel_refract, MediumStack, Whitted};
+use super::{fresnel_refract, fresnel_terms, refracting, MediumStack, Whitted};
 use crate::camera::Pinhole;
 use crate::integrator::ray_tree::{NodeId, RayKind, RayTreeSink};
 use crate::math::fp::{PARALLEL_EPS, SPHERE_REJECT_REL, T_HIT_MIN};
@@ -32,7 +32,7 @@ use crate::math::transform::Transform;
 use crate::math::{fp, Ray, Vec3};
 use crate::optics::snell;
 use crate::scene::light::{Falloff, Light};
-use crate::scene::{Scene, SceneHit, SurfaceInteraction};
+use crate::scene::{Leaving, Scene, SceneHit, SurfaceInteraction};
 use crate::shapes::boxes::AaBox;
 use crate::shapes::sphere::SphereAlgorithm;
 use crate::shapes::{Hit, Shape};
@@ -42,8 +42,9 @@ use std::sync::Arc;
 /// Rays per packet: eight f64 lanes fill an AVX-512 register.
 pub const K: usize = 8;
 
-/// Deepest recursion traced in packets: a level's frames hold K surface records, rays and
-/// spectra (about 6 KiB), which the margin of `trace_stack_bytes` covers to this depth.
+/// Deepest recursion traced in packets: each level keeps its arrays (`Level`: K surface
+/// records, rays and a dozen spectra, about 12 KiB at 8 wavelengths) for the thread's
+/// life, which this bounds to some 3 MiB; the frames on the stack are small.
 pub const PACKET_MAX_DEPTH: u32 = 256;
 
 /// Packets of at most this many rays ask the scene's one-ray queries instead of the
@@ -195,16 +196,16 @@ impl Packets {
         {
             return None;
         }
-        let mut kernels = Vec::new();
         // Without kernels a packet shares only the light loop's arithmetic and the camera
         // rays; where shadows pass through transparent objects its feelers take the
         // one-ray shadow walk anyway, and the packet does not pay (the peers' undispersed
         // glass: 1.025 times the time in spectral mode).
-        let transparent_shadows = !scene.settings.opaque_shadows && scene.materials.iter().any(|m| m.is_transparent());
-        let scalar = (!transparent_shadows).then(|| Packets { kernels: Vec::new(), isa: Isa::detect(), scalar: true });
+        let scalar =
+            (!scene.transparent_shadows()).then(|| Packets { kernels: Vec::new(), isa: Isa::detect(), scalar: true });
         if !scene.bvh.is_flat() {
             return scalar;
         }
+        let mut kernels = Vec::new();
         for &i in scene.bvh.always_tested() {
             let o = &scene.objects[i as usize];
             let k = match (&o.shape, &o.transform) {
@@ -339,10 +340,11 @@ impl Isa {
 fn test(k: &Kernel, s: &Soa, t_max: &[f64; K], want: Mask) -> (Mask, [f64; K], [u32; K]) {
     match k {
         Kernel::Sphere { c, r } => {
-            if want & !certain_miss(*c, *r, s) == 0 {
+            let miss = certain_miss(*c, *r, s);
+            if want & !miss == 0 {
                 return (0, [0.0; K], [0; K]);
             }
-            let (h, t) = sphere(*c, *r, s, t_max);
+            let (h, t) = sphere(*c, *r, s, t_max, miss);
             (h, t, [0; K])
         }
         Kernel::Plane { n, offset } => {
@@ -378,10 +380,10 @@ fn certain_miss(c: [f64; 3], r: f64, s: &Soa) -> Mask {
     miss
 }
 
-/// `Sphere::intersect` (geometric) lane-wise: `certain_miss`, then `geometric_precise`,
-/// the same operations in the same order.
+/// `Sphere::intersect` (geometric) lane-wise: `geometric_precise`, the same operations in
+/// the same order, for the lanes `certain_miss` left (`miss`: the others).
 #[inline(always)]
-fn sphere(c: [f64; 3], r: f64, s: &Soa, t_max: &[f64; K]) -> (Mask, [f64; K]) {
+fn sphere(c: [f64; 3], r: f64, s: &Soa, t_max: &[f64; K], miss: Mask) -> (Mask, [f64; K]) {
     let mut hit: Mask = 0;
     let mut out = [0.0; K];
     for i in 0..K {
@@ -391,9 +393,8 @@ fn sphere(c: [f64; 3], r: f64, s: &Soa, t_max: &[f64; K]) -> (Mask, [f64; K]) {
         let ocz = c[2] - s.o[2][i];
         let r2 = r * r;
         let l2 = ocx * ocx + ocy * ocy + ocz * ocz;
-        let b = ocx * dx + ocy * dy + ocz * dz;
         let dd = dx * dx + dy * dy + dz * dz;
-        let miss = (b < 0.0 && l2 > r2) || b * b - dd * (l2 - r2) < -SPHERE_REJECT_REL * dd * (l2 + r2);
+        let miss = miss & (1 << i) != 0;
         let inv_len = 1.0 / dd.sqrt();
         let (nx, ny, nz) = (dx * inv_len, dy * inv_len, dz * inv_len);
         let tca = ocx * nx + ocy * ny + ocz * nz;
@@ -813,7 +814,7 @@ impl<const L: usize> Level<L> {
 }
 
 /// The levels of a packet recursion, made as deep as the recursion has gone (one set per
-/// thread's tile loop, reused for every packet).
+/// thread, kept by the render from tile to tile and reused for every packet).
 pub struct Levels<const L: usize>(Vec<Option<Box<Level<L>>>>);
 
 impl<const L: usize> Default for Levels<L> {
@@ -898,14 +899,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         if group != 0 {
             self.shade_packet(pk, levels, lv, rays, group, wls, depth, weight, media);
             for i in lanes(u64::from(group)) {
-                let wl = &wls[i];
-                let mut li = lv.l[i];
-                if let Some(o) = media[i].top() {
-                    if let Some(a) = &self.material_of(o).absorption {
-                        li *= (a.alpha(wl) * (lv.sis[i].t * rays[i].dir.length())).exp_neg();
-                    }
-                }
-                out[i] = li.map(fp::sanitize);
+                out[i] = self.absorbed(lv.l[i], &rays[i], lv.sis[i].t, &media[i], &wls[i]).map(fp::sanitize);
             }
         }
         levels.put(depth as usize, level);
@@ -933,14 +927,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             (lv.nv[i], lv.nsv[i]) = if si.entering { (si.n, si.shading_n) } else { (-si.n, -si.shading_n) };
             lv.dv[i] = rays[i].dir.normalize();
             lv.cdv[i] = m.diffuse.at(si.uv).sample(wl);
-            lv.l[i] = if m.ambient.is_zero() {
-                SampledSpectrum::zero()
-            } else {
-                m.ambient.sample(wl) * lv.cdv[i] * scene.settings.ambient.sample(wl)
-            };
-            if !m.emission.is_zero() {
-                lv.l[i] += m.emission.sample(wl);
-            }
+            lv.l[i] = self.unlit(m, lv.cdv[i], wl);
             phong |= Mask::from(!m.diffuse.is_zero() || !m.specular.is_zero()) << i;
         }
 
@@ -1040,10 +1027,10 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                 lit.out_n[a][i] = on[a];
             }
             lit.p_err[i] = si.p_err;
-            match scene.objects[si.object as usize].shape {
-                Shape::Plane(_) | Shape::Polygon(_) | Shape::Triangle(_) | Shape::MeshTriangle(_) => lit.flat |= 1 << i,
-                Shape::Sphere(_) | Shape::Box(_) | Shape::Polyhedron(_) => lit.convex |= 1 << i,
-                _ => {}
+            match scene.leaving(si.object) {
+                Leaving::Flat => lit.flat |= 1 << i,
+                Leaving::Convex => lit.convex |= 1 << i,
+                Leaving::Other => {}
             }
             let ks = m.specular.sample(&wls[i]);
             let imp = wls[i].importance();
@@ -1098,31 +1085,19 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             let mut dir = None;
             if is_t {
                 let rt = m.transmit.sample(wl);
-                let (f, t) = fresnel_refract(m.fresnel, d, n, cos_i, n1[0], n2[0]);
-                let pass = if t.is_some() { 1.0 - f } else { 0.0 };
-                for c in 0..L {
-                    lv.kr[i][c] += rt[c] * f;
-                    lv.kt[i][c] = rt[c] * pass;
-                }
-                dir = t;
+                let fr = fresnel_refract(m.fresnel, d, n, cos_i, n1[0], n2[0]);
+                dir = fresnel_terms(fr, &rt, &mut lv.kr[i], &mut lv.kt[i]);
                 transparent |= 1 << i;
                 lv.lt[i] = SampledSpectrum::zero();
             }
             let wr = weight[i] * lv.kr[i];
             if self.keeps(wr.max_in(wl.mask) * wl.share(wl.mask)) {
-                let r = snell::reflect(d, n);
-                lv.rrays[i] = Ray::new(si.spawn(n, r), r);
-                lv.rskip[i] = scene.skip_leaving(si.object, si.n, r);
+                (lv.rrays[i], lv.rskip[i]) = scene.ray_leaving(si, n, snell::reflect(d, n));
                 lv.rw[i] = wr;
                 rm |= 1 << i;
             }
             if is_t {
-                let mut pending = wl.mask;
-                for c in 0..L {
-                    if lv.kt[i][c] <= 0.0 {
-                        pending &= !(1 << c);
-                    }
-                }
+                let pending = refracting(&lv.kt[i], wl.mask);
                 let wt = weight[i] * lv.kt[i];
                 let Some(dir) = dir.filter(|_| pending != 0) else {
                     continue;
@@ -1132,9 +1107,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                     let si = lv.sis[i];
                     self.refract_group(&si, n, dir, pending, wl, wt, depth, media_t, NodeId(0), &mut lv.lt[i]);
                 } else if self.keeps(wt.max_in(pending) * wl.share(pending)) {
-                    let si = &lv.sis[i];
-                    lv.trays[i] = Ray::new(si.spawn(n, dir), dir);
-                    lv.tskip[i] = scene.skip_leaving(si.object, si.n, dir);
+                    (lv.trays[i], lv.tskip[i]) = scene.ray_leaving(&lv.sis[i], n, dir);
                     lv.tmedia[i] = media_t;
                     lv.tw[i] = wt;
                     tm |= 1 << i;

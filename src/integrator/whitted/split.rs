@@ -73,8 +73,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                 continue;
             }
             let i = group.trailing_zeros() as usize;
-            rays[i] = Ray::new(si.spawn(n, dir), dir);
-            skips[i] = self.scene.skip_leaving(si.object, si.n, dir);
+            (rays[i], skips[i]) = self.scene.ray_leaving(si, n, dir);
             bundle |= group;
         }
         let r = self.trace_split(&rays, bundle, wl, RayKind::Refracted, depth + 1, wt, media_t, &skips);
