@@ -103,7 +103,10 @@ fn rays_do_not_allocate_and_renders_allocate_per_tile() {
     // Per render: allocations grow with the tiles (rayon's jobs), not with the rays. 4×
     // the pixels adds 12 tiles of 16×16 and some 20 000 rays in the dispersion scene (one
     // ray at a time); the same in pixel packets (the peers' Scene A: glass over a
-    // checkerboard, at 4 spp), whose levels are made once per thread, in both modes.
+    // checkerboard, at 4 spp), whose levels are made once per thread, in both modes. The
+    // rays an added pixel brings, at least: in the dispersion scene its camera ray and
+    // the two feelers of most of the image; in Scene A 4 samples × (a camera ray and the
+    // two feelers to the lights above the floor that fills most of the image).
     let mut scene_a = load("peers/scene_a.toml");
     scene_a.settings.spp = 4;
     assert!(
