@@ -537,7 +537,7 @@ impl Source {
 }
 
 /// The Phong lanes of a packet's hits, by lane, as the feeler kernel reads them.
-struct Lit<const L: usize> {
+struct Lit {
     /// Lanes lit by a Phong term (diffuse or specular colour).
     lanes: Mask,
     /// Hit points and their error bounds.
@@ -552,13 +552,6 @@ struct Lit<const L: usize> {
     out_n: [[f64; K]; 3],
     flat: Mask,
     convex: Mask,
-    /// Diffuse and specular colours, the ray's weight and the lanes' importance.
-    cd: [[f64; K]; L],
-    ks: [[f64; K]; L],
-    weight: [[f64; K]; L],
-    imp: [[f64; K]; L],
-    /// Per lane, its packet's wavelength mask.
-    wl_mask: [u64; K],
     /// Lanes with a specular term, the whole exponents of those that have one
     /// (`fp::whole_up_to`), and the others' shininess (`powf`).
     spec: Mask,
@@ -568,25 +561,29 @@ struct Lit<const L: usize> {
 }
 
 /// What the feeler kernel finds for one light.
-struct Feelers<const L: usize> {
-    /// Lanes that cast a feeler.
-    cast: Mask,
+struct Feelers {
+    /// Lanes lit from the front: the Phong lanes whose geometric normal faces the light.
+    front: Mask,
+    /// Per lane, the diffuse and specular factors of `phong_factors` and the light's
+    /// falloff (`Light::sample`'s scale): the unblocked contribution is
+    /// (c_d·fd + k_s·fs)·(E·scale), found channel by channel from the lane's own spectra.
+    fd: [f64; K],
+    fs: [f64; K],
+    scale: [f64; K],
     /// The feelers, and the distance to the light.
     rays: Soa,
     dist: [f64; K],
     /// Lanes whose feeler cannot meet the lane's own object.
     skip_own: Mask,
-    /// What the light adds where nothing blocks it.
-    unblocked: [[f64; K]; L],
 }
 
 /// `Whitted::shade`'s light loop body for one light, lane-wise: the light sample
 /// (`Light::sample`), the side test, `phong_factors` with `specular_power`, the
-/// unblocked contribution and the feeler cut, the feeler's origin
-/// (`fp::offset_origin_err`) and `never_returns`, the same operations in the same order.
-/// `e` is the light's emission per lane and channel.
+/// factors of the unblocked contribution, the feeler's origin (`fp::offset_origin_err`) and
+/// `never_returns`, the same operations in the same order. The contribution itself and the
+/// feeler cut are found per lane from its spectra (`Whitted::shade_packet`).
 #[inline(always)]
-fn feelers_lanes<const L: usize>(lit: &Lit<L>, src: Source, e: &[[f64; K]; L], out: &mut Feelers<L>) {
+fn feelers_lanes(lit: &Lit, src: Source, out: &mut Feelers) {
     let mut l = [[0.0; K]; 3];
     let mut dist = [0.0; K];
     let mut scale = [0.0; K];
@@ -644,7 +641,7 @@ fn feelers_lanes<const L: usize>(lit: &Lit<L>, src: Source, e: &[[f64; K]; L], o
     for i in lanes(u64::from(lit.powf & lit.spec & front)) {
         pw[i] = rdv[i].powf(lit.shininess[i]);
     }
-    out.cast = 0;
+    out.front = front;
     out.skip_own = 0;
     for i in 0..K {
         let spec = lit.spec & (1 << i) != 0;
@@ -657,15 +654,7 @@ fn feelers_lanes<const L: usize>(lit: &Lit<L>, src: Source, e: &[[f64; K]; L], o
         } else {
             (ndl[i].max(0.0), 0.0)
         };
-        let mut m = 0.0f64;
-        for c in 0..L {
-            let u = (lit.cd[c][i] * fd + lit.ks[c][i] * fs) * (e[c][i] * scale[i]);
-            out.unblocked[c][i] = u;
-            let v = if (lit.wl_mask[i] >> c) & 1 != 0 { u * lit.weight[c][i] * lit.imp[c][i] } else { 0.0 };
-            m = if v > m { v } else { m };
-        }
-        let keep = (lit.lanes & front & (1 << i) != 0) && m >= fp::FEELER_CUTOFF;
-        out.cast |= Mask::from(keep) << i;
+        (out.fd[i], out.fs[i], out.scale[i]) = (fd, fs, scale[i]);
         // The origin pushed off the surface (`offset_origin_err`).
         let (px, py, pz) = (lit.p[0][i], lit.p[1][i], lit.p[2][i]);
         let big = |a: f64, b: f64| if a > b { a } else { b };
@@ -687,14 +676,14 @@ fn feelers_lanes<const L: usize>(lit: &Lit<L>, src: Source, e: &[[f64; K]; L], o
 
 isa_dispatch! {
     /// `feelers_lanes` in the machine's version.
-    fn feelers_isa<const L: usize>(lit: &Lit<L>, src: Source, e: &[[f64; K]; L], out: &mut Feelers<L>) = feelers_lanes;
+    fn feelers_isa(lit: &Lit, src: Source, out: &mut Feelers) = feelers_lanes;
 }
 
 impl Packets {
     /// `feelers_lanes`, in the machine's compiled version.
     #[inline]
-    fn feelers<const L: usize>(&self, lit: &Lit<L>, src: Source, e: &[[f64; K]; L], out: &mut Feelers<L>) {
-        feelers_isa(self.isa, lit, src, e, out)
+    fn feelers(&self, lit: &Lit, src: Source, out: &mut Feelers) {
+        feelers_isa(self.isa, lit, src, out)
     }
 }
 
@@ -744,9 +733,10 @@ pub struct Level<const L: usize> {
     nsv: [Vec3; K],
     dv: [Vec3; K],
     cdv: [SampledSpectrum<L>; K],
-    lit: Lit<L>,
-    f: Feelers<L>,
-    e: [[f64; K]; L],
+    ksv: [SampledSpectrum<L>; K],
+    lit: Lit,
+    f: Feelers,
+    ev: [SampledSpectrum<L>; K],
     fskip: [u32; K],
     rrays: [Ray; K],
     rw: [SampledSpectrum<L>; K],
@@ -765,7 +755,7 @@ pub struct Level<const L: usize> {
 impl<const L: usize> Level<L> {
     fn new() -> Box<Self> {
         let z = [SampledSpectrum::zero(); K];
-        let (z3, zl, ray) = ([[0.0; K]; 3], [[0.0; K]; L], Ray::new(Vec3::ZERO, Vec3::ZERO));
+        let (z3, ray) = ([[0.0; K]; 3], Ray::new(Vec3::ZERO, Vec3::ZERO));
         Box::new(Level {
             hits: [None; K],
             sis: [SurfaceInteraction::default(); K],
@@ -784,18 +774,22 @@ impl<const L: usize> Level<L> {
                 out_n: z3,
                 flat: 0,
                 convex: 0,
-                cd: zl,
-                ks: zl,
-                weight: zl,
-                imp: zl,
-                wl_mask: [0; K],
                 spec: 0,
                 whole: [0; K],
                 powf: 0,
                 shininess: [0.0; K],
             },
-            f: Feelers { cast: 0, rays: Soa::zero(), dist: [0.0; K], skip_own: 0, unblocked: zl },
-            e: zl,
+            ksv: z,
+            f: Feelers {
+                front: 0,
+                fd: [0.0; K],
+                fs: [0.0; K],
+                scale: [0.0; K],
+                rays: Soa::zero(),
+                dist: [0.0; K],
+                skip_own: 0,
+            },
+            ev: z,
             fskip: [u32::MAX; K],
             rrays: [ray; K],
             rw: z,
@@ -933,27 +927,33 @@ impl<S: RayTreeSink> Whitted<'_, S> {
 
         // Direct light: per light, the lanes' feelers found and cast together.
         if phong != 0 {
-            self.lit(phong, lv, weight, wls);
+            self.lit(phong, lv, wls);
             let uniform_wl = wls[0].mode == Mode::Rgb;
             for (li, light) in scene.lights.iter().enumerate() {
                 if light.emission().is_zero() {
                     continue;
                 }
-                if uniform_wl {
-                    let s = light.emission().sample(&wls[0]);
+                pk.feelers(&lv.lit, Source::of(light), &mut lv.f);
+                // The unblocked contribution of each lit lane and the feeler cut, channel
+                // by channel from the lane's own spectra (the light's emission at its
+                // wavelengths, once for all lanes in RGB mode).
+                let f = &lv.f;
+                let e0 = if uniform_wl { light.emission().sample(&wls[0]) } else { SampledSpectrum::zero() };
+                let mut cast: Mask = 0;
+                for i in lanes(u64::from(lv.lit.lanes & f.front)) {
+                    let wl = &wls[i];
+                    let e = if uniform_wl { e0 } else { light.emission().sample(wl) };
+                    let (cd, ks, w, imp) = (&lv.cdv[i].0, &lv.ksv[i].0, &weight[i].0, &wl.imp);
+                    let (fd, fs, scale) = (f.fd[i], f.fs[i], f.scale[i]);
+                    let mut m = 0.0f64;
                     for c in 0..L {
-                        lv.e[c] = [s[c]; K];
+                        let u = (cd[c] * fd + ks[c] * fs) * (e[c] * scale);
+                        lv.ev[i].0[c] = u;
+                        let v = if (wl.mask >> c) & 1 != 0 { u * w[c] * imp[c] } else { 0.0 };
+                        m = if v > m { v } else { m };
                     }
-                } else {
-                    for i in lanes(u64::from(phong)) {
-                        let s = light.emission().sample(&wls[i]);
-                        for c in 0..L {
-                            lv.e[c][i] = s[c];
-                        }
-                    }
+                    cast |= Mask::from(m >= fp::FEELER_CUTOFF) << i;
                 }
-                pk.feelers(&lv.lit, Source::of(light), &lv.e, &mut lv.f);
-                let cast = lv.f.cast;
                 if cast == 0 {
                     continue;
                 }
@@ -962,13 +962,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                     lv.fskip[i] = if lv.f.skip_own & (1 << i) != 0 { lv.sis[i].object } else { u32::MAX };
                 }
                 let f = &lv.f;
-                let unblocked = |i: usize| {
-                    let mut u = [0.0; L];
-                    for c in 0..L {
-                        u[c] = f.unblocked[c][i];
-                    }
-                    SampledSpectrum(u)
-                };
+                let unblocked = |i: usize| lv.ev[i];
                 if self.opts.transparent_shadows || pk.scalar || cast.count_ones() <= SCALAR_MAX_LANES {
                     for i in lanes(u64::from(cast)) {
                         let t =
@@ -1001,15 +995,10 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         }
     }
 
-    /// The `Lit` record (`lv.lit`) of lanes `phong` of a packet's hits.
+    /// The `Lit` record (`lv.lit`) of lanes `phong` of a packet's hits, and their
+    /// specular colours (`lv.ksv`).
     #[inline(always)]
-    fn lit<const L: usize>(
-        &self,
-        phong: Mask,
-        lv: &mut Level<L>,
-        weight: &[SampledSpectrum<L>; K],
-        wls: &[SampledWavelengths<L>; K],
-    ) {
+    fn lit<const L: usize>(&self, phong: Mask, lv: &mut Level<L>, wls: &[SampledWavelengths<L>; K]) {
         let scene = self.scene;
         let lit = &mut lv.lit;
         (lit.lanes, lit.flat, lit.convex, lit.spec, lit.powf) = (phong, 0, 0, 0, 0);
@@ -1032,15 +1021,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                 Leaving::Convex => lit.convex |= 1 << i,
                 Leaving::Other => {}
             }
-            let ks = m.specular.sample(&wls[i]);
-            let imp = wls[i].importance();
-            for c in 0..L {
-                lit.cd[c][i] = lv.cdv[i][c];
-                lit.ks[c][i] = ks[c];
-                lit.weight[c][i] = weight[i][c];
-                lit.imp[c][i] = imp[c];
-            }
-            lit.wl_mask[i] = wls[i].mask;
+            lv.ksv[i] = m.specular.sample(&wls[i]);
             if !m.specular.is_zero() {
                 lit.spec |= 1 << i;
                 match fp::whole_up_to(m.shininess, 4096) {
