@@ -440,13 +440,16 @@ pub fn floor_i64(x: f64) -> i64 {
 }
 
 /// Replace NaN by zero and clamp to `[0, MAX_SAMPLE_RADIANCE]`: the last guard before a
-/// sample is splatted to the film.
+/// sample is splatted to the film. Two selects without a branch (NaN fails both
+/// comparisons), so that the lanes of a spectrum are sanitised together; −0 stays −0, as
+/// `f64::clamp` keeps it.
 #[inline]
 pub fn sanitize(x: f64) -> f64 {
-    if x.is_nan() {
-        0.0
+    let y = if x > MAX_SAMPLE_RADIANCE { MAX_SAMPLE_RADIANCE } else { x };
+    if y >= 0.0 {
+        y
     } else {
-        x.clamp(0.0, MAX_SAMPLE_RADIANCE)
+        0.0
     }
 }
 
@@ -558,6 +561,35 @@ mod tests {
         let d = offset_origin(far, Vec3::X, Vec3::X).x - 1e5;
         // ORIGIN_OFFSET_REL·(1 + 1e5) = 1.00001e-4, to within an ulp of 1e5 (1.46e-11).
         assert!((d - 1.00001e-4).abs() < 2e-11, "{d}");
+    }
+
+    #[test]
+    fn sanitize_is_the_clamp_with_nan_to_zero_bit_for_bit() {
+        let reference = |x: f64| if x.is_nan() { 0.0 } else { x.clamp(0.0, MAX_SAMPLE_RADIANCE) };
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            f64::NAN,
+            -f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            5e-324,
+            -5e-324,
+            MAX_SAMPLE_RADIANCE,
+            MAX_SAMPLE_RADIANCE.next_up(),
+            MAX_SAMPLE_RADIANCE.next_down(),
+            f64::MAX,
+            f64::MIN,
+        ];
+        let mut r = crate::sampling::Rng::for_pixel(3, 4);
+        // Every bit pattern alike, and values around the range.
+        xs.extend((0..10_000).map(|_| f64::from_bits(r.next_u64())));
+        xs.extend((0..10_000).map(|_| (r.next_f64() * 4.0 - 2.0) * MAX_SAMPLE_RADIANCE));
+        for x in xs {
+            assert_eq!(sanitize(x).to_bits(), reference(x).to_bits(), "{x:e}");
+        }
     }
 
     #[test]
