@@ -945,13 +945,21 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                     let e = if uniform_wl { e0 } else { light.emission().sample(wl) };
                     let (cd, ks, w, imp) = (&lv.cdv[i].0, &lv.ksv[i].0, &weight[i].0, &wl.imp);
                     let (fd, fs, scale) = (f.fd[i], f.fs[i], f.scale[i]);
-                    let mut m = 0.0f64;
+                    // The cut's maximum over the carrying channels; for wide packets in
+                    // four partial maxima, which vectorise (the value does not depend on
+                    // the order: NaN is skipped and the start is +0).
+                    let mut mm = [0.0f64; 4];
+                    let u = &mut lv.ev[i].0;
+                    let part = if L > 4 { 4 } else { 1 };
                     for c in 0..L {
-                        let u = (cd[c] * fd + ks[c] * fs) * (e[c] * scale);
-                        lv.ev[i].0[c] = u;
-                        let v = if (wl.mask >> c) & 1 != 0 { u * w[c] * imp[c] } else { 0.0 };
-                        m = if v > m { v } else { m };
+                        u[c] = (cd[c] * fd + ks[c] * fs) * (e[c] * scale);
+                        let v = u[c] * w[c] * imp[c];
+                        let v = if (wl.mask >> c) & 1 != 0 { v } else { 0.0 };
+                        let j = c % part;
+                        mm[j] = if v > mm[j] { v } else { mm[j] };
                     }
+                    let big = |a: f64, b: f64| if a > b { a } else { b };
+                    let m = big(big(mm[0], mm[1]), big(mm[2], mm[3]));
                     cast |= Mask::from(m >= fp::FEELER_CUTOFF) << i;
                 }
                 if cast == 0 {
