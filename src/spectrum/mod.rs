@@ -315,16 +315,12 @@ pub fn project_lanes<const L: usize>(
     l: &SampledSpectrum<L>,
     cmf: &[[f64; 3]; L],
 ) -> [f64; 3] {
-    // Without branches: a padding lane adds +0, which leaves each sum as it is (a sum
-    // that starts at +0 is never −0), and the clamp by selects differs from `sanitize`
-    // only in the sign of a zero, which the product then adds as ±0, as nothing.
+    // Without branches (`sanitize` is two selects): a padding lane adds +0, which leaves
+    // each sum as it is (a sum that starts at +0 is never −0).
     let mut rgb = [0.0; 3];
     for i in 0..L {
-        let x = l[i];
-        let x = if x > 0.0 { x } else { 0.0 };
-        let x = if x < crate::math::fp::MAX_SAMPLE_RADIANCE { x } else { crate::math::fp::MAX_SAMPLE_RADIANCE };
         let keep = wl.weight[i] > 0.0;
-        let w = x * wl.weight[i];
+        let w = crate::math::fp::sanitize(l[i]) * wl.weight[i];
         let c = cmf[i];
         for k in 0..3 {
             let t = w * c[k];

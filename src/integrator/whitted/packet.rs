@@ -736,7 +736,7 @@ pub struct Level<const L: usize> {
     ksv: [SampledSpectrum<L>; K],
     lit: Lit,
     f: Feelers,
-    ev: [SampledSpectrum<L>; K],
+    unblocked: [SampledSpectrum<L>; K],
     fskip: [u32; K],
     rrays: [Ray; K],
     rw: [SampledSpectrum<L>; K],
@@ -789,7 +789,7 @@ impl<const L: usize> Level<L> {
                 dist: [0.0; K],
                 skip_own: 0,
             },
-            ev: z,
+            unblocked: z,
             fskip: [u32::MAX; K],
             rrays: [ray; K],
             rw: z,
@@ -949,7 +949,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                     // four partial maxima, which vectorise (the value does not depend on
                     // the order: NaN is skipped and the start is +0).
                     let mut mm = [0.0f64; 4];
-                    let u = &mut lv.ev[i].0;
+                    let u = &mut lv.unblocked[i].0;
                     let part = if L > 4 { 4 } else { 1 };
                     for c in 0..L {
                         u[c] = (cd[c] * fd + ks[c] * fs) * (e[c] * scale);
@@ -970,21 +970,20 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                     lv.fskip[i] = if lv.f.skip_own & (1 << i) != 0 { lv.sis[i].object } else { u32::MAX };
                 }
                 let f = &lv.f;
-                let unblocked = |i: usize| lv.ev[i];
                 if self.opts.transparent_shadows || pk.scalar || cast.count_ones() <= SCALAR_MAX_LANES {
                     for i in lanes(u64::from(cast)) {
                         let t =
                             self.feeler_transmittance(&f.rays.ray(i), f.dist[i], &wls[i], media[i], li, lv.fskip[i]);
                         // `shade`'s "not blocked": `max_in` is never NaN.
                         if t.max_in(wls[i].mask) > 0.0 {
-                            lv.l[i] += unblocked(i) * t;
+                            lv.l[i] += lv.unblocked[i] * t;
                         }
                     }
                 } else {
                     let (blocked, tests) = pk.occluded(&f.rays, cast, &f.dist, &lv.fskip);
                     self.stats.tests += tests;
                     for i in lanes(u64::from(cast & !blocked)) {
-                        lv.l[i] += unblocked(i) * SampledSpectrum::splat(1.0);
+                        lv.l[i] += lv.unblocked[i] * SampledSpectrum::splat(1.0);
                     }
                 }
             }
