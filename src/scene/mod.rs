@@ -691,6 +691,21 @@ impl Scene {
     /// The surface record at a hit.
     #[inline]
     pub fn surface(&self, ray: &Ray, sh: &SceneHit) -> SurfaceInteraction {
+        self.surface_record(ray, sh)
+    }
+
+    /// `surface` written into `out`, where the record lies: the packets and the split
+    /// bundles keep their records in arrays, and a record returned by value is built in a
+    /// temporary and copied in (120 bytes a hit). The peers' Scene A (RGB, one thread)
+    /// took 0.97 of the time this way (minima of two sets of 31 alternated runs).
+    #[inline(never)]
+    pub fn surface_into(&self, ray: &Ray, sh: &SceneHit, out: &mut SurfaceInteraction) {
+        *out = self.surface_record(ray, sh);
+    }
+
+    /// The body of `surface` and `surface_into`.
+    #[inline(always)]
+    fn surface_record(&self, ray: &Ray, sh: &SceneHit) -> SurfaceInteraction {
         let o = &self.objects[sh.object as usize];
         let want_uv = self.materials[o.material as usize].diffuse.is_textured();
         let (p, n, shading_n, uv, p_err) = match &o.transform {

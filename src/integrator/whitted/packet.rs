@@ -885,7 +885,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             match &lv.hits[i] {
                 None => out[i] = scene.settings.background.sample(&wls[i]),
                 Some(sh) => {
-                    lv.sis[i] = scene.surface(&rays[i], sh);
+                    scene.surface_into(&rays[i], sh, &mut lv.sis[i]);
                     group |= 1 << i;
                 }
             }

@@ -133,7 +133,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             }
             pending &= !group;
             for i in lanes(group) {
-                sis[i] = scene.surface(&rays[i], hits[i].as_ref().expect("grouped lanes hit"));
+                scene.surface_into(&rays[i], hits[i].as_ref().expect("grouped lanes hit"), &mut sis[i]);
             }
             // Lanes meeting the object from the other side than the first are a group of
             // their own (their media differ beyond it).
