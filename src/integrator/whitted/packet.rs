@@ -374,7 +374,9 @@ fn certain_miss(c: [f64; 3], r: f64, s: &Soa) -> Mask {
         let l2 = ocx * ocx + ocy * ocy + ocz * ocz;
         let b = ocx * dx + ocy * dy + ocz * dz;
         let dd = dx * dx + dy * dy + dz * dz;
-        let m = (b < 0.0 && l2 > r2) || b * b - dd * (l2 - r2) < -SPHERE_REJECT_REL * dd * (l2 + r2);
+        // `&` and `|`, not `&&` and `||`: every lane evaluates both sides (pure
+        // comparisons), so the loop compiles to vector compares instead of a branch a lane.
+        let m = ((b < 0.0) & (l2 > r2)) | (b * b - dd * (l2 - r2) < -SPHERE_REJECT_REL * dd * (l2 + r2));
         miss |= Mask::from(m) << i;
     }
     miss
@@ -398,7 +400,7 @@ fn sphere(c: [f64; 3], r: f64, s: &Soa, t_max: &[f64; K], miss: Mask) -> (Mask, 
         let inv_len = 1.0 / dd.sqrt();
         let (nx, ny, nz) = (dx * inv_len, dy * inv_len, dz * inv_len);
         let tca = ocx * nx + ocy * ny + ocz * nz;
-        let behind = tca < 0.0 && l2 > r2;
+        let behind = (tca < 0.0) & (l2 > r2);
         let (px, py, pz) = (ocx - nx * tca, ocy - ny * tca, ocz - nz * tca);
         let d2 = px * px + py * py + pz * pz;
         let wide = d2 > r2;
@@ -407,9 +409,9 @@ fn sphere(c: [f64; 3], r: f64, s: &Soa, t_max: &[f64; K], miss: Mask) -> (Mask, 
         let (a, bb) = if q != 0.0 { (q, (l2 - r2) / q) } else { (thc, -thc) };
         let (t0, t1) = if a < bb { (a, bb) } else { (bb, a) };
         let (t0, t1) = (t0 * inv_len, t1 * inv_len);
-        let h0 = t0 > T_HIT_MIN && t0 < t_max[i];
-        let h1 = t1 > T_HIT_MIN && t1 < t_max[i];
-        hit |= Mask::from(!(miss || behind || wide) && (h0 || h1)) << i;
+        let h0 = (t0 > T_HIT_MIN) & (t0 < t_max[i]);
+        let h1 = (t1 > T_HIT_MIN) & (t1 < t_max[i]);
+        hit |= Mask::from(!(miss | behind | wide) & (h0 | h1)) << i;
         out[i] = if h0 { t0 } else { t1 };
     }
     (hit, out)
@@ -426,7 +428,7 @@ fn plane(n: [f64; 3], offset: f64, s: &Soa, t_max: &[f64; K]) -> (Mask, [f64; K]
         let dd = dx * dx + dy * dy + dz * dz;
         let parallel = denom * denom < PARALLEL_EPS * PARALLEL_EPS * dd;
         let t = (offset - (n[0] * s.o[0][i] + n[1] * s.o[1][i] + n[2] * s.o[2][i])) / denom;
-        hit |= Mask::from(!parallel && t > T_HIT_MIN && t < t_max[i]) << i;
+        hit |= Mask::from(!parallel & (t > T_HIT_MIN) & (t < t_max[i])) << i;
         out[i] = t;
     }
     (hit, out)
@@ -490,10 +492,10 @@ fn aabox(
                 (t1, f1) = (far, ffar);
             }
         }
-        let h0 = t0 > T_HIT_MIN && t0 < t_max[i];
-        let h1 = t1 > T_HIT_MIN && t1 < t_max[i];
+        let h0 = (t0 > T_HIT_MIN) & (t0 < t_max[i]);
+        let h1 = (t1 > T_HIT_MIN) & (t1 < t_max[i]);
         let empty = t0 > t1;
-        hit |= Mask::from(!empty && (h0 || h1)) << i;
+        hit |= Mask::from(!empty & (h0 | h1)) << i;
         parallel |= Mask::from(flat) << i;
         out[i] = if h0 { t0 } else { t1 };
         face[i] = if h0 { f0 } else { f1 };
