@@ -274,7 +274,7 @@ fn nearest_lanes(
     for &(id, ref k) in kernels {
         let mut want: Mask = 0;
         for i in 0..K {
-            want |= Mask::from(mask & (1 << i) != 0 && skip[i] != id) << i;
+            want |= Mask::from((mask & (1 << i) != 0) & (skip[i] != id)) << i;
         }
         if want == 0 {
             continue;
@@ -304,7 +304,7 @@ fn occluded_lanes(kernels: &[(u32, Kernel)], s: &Soa, mask: Mask, t_max: &[f64; 
     for &(id, ref k) in kernels {
         let mut want: Mask = 0;
         for i in 0..K {
-            want |= Mask::from(mask & !blocked & (1 << i) != 0 && skip[i] != id) << i;
+            want |= Mask::from((mask & !blocked & (1 << i) != 0) & (skip[i] != id)) << i;
         }
         if want == 0 {
             continue;
@@ -672,7 +672,7 @@ fn feelers_lanes(lit: &Lit, src: Source, out: &mut Feelers) {
         (out.rays.d[0][i], out.rays.d[1][i], out.rays.d[2][i]) = (lx, ly, lz);
         out.dist[i] = dist[i];
         let leaves = lit.out_n[0][i] * lx + lit.out_n[1][i] * ly + lit.out_n[2][i] * lz > 0.0;
-        out.skip_own |= Mask::from(lit.flat & (1 << i) != 0 || (lit.convex & (1 << i) != 0 && leaves)) << i;
+        out.skip_own |= Mask::from((lit.flat & (1 << i) != 0) | ((lit.convex & (1 << i) != 0) & leaves)) << i;
     }
 }
 
