@@ -697,7 +697,7 @@ impl Scene {
     /// `surface` written into `out`, where the record lies: the packets and the split
     /// bundles keep their records in arrays, and a record returned by value is built in a
     /// temporary and copied in (120 bytes a hit). The peers' Scene A (RGB, one thread)
-    /// took 0.97 of the time this way (minima of two sets of 31 alternated runs).
+    /// took 0.96–0.97 of the time this way (minima of three sets of 21–31 alternated runs).
     #[inline(never)]
     pub fn surface_into(&self, ray: &Ray, sh: &SceneHit, out: &mut SurfaceInteraction) {
         *out = self.surface_record(ray, sh);
