@@ -375,7 +375,7 @@ fn wavelength_draw(c: &mut Criterion) {
     let mut g = c.benchmark_group("spectrum");
     g.throughput(Throughput::Elements(DRAWS as u64));
     let mut wl = SampledWavelengths::<8>::sample(8, 0.5, s);
-    let mut cmf = [[0.0; 3]; 8];
+    let mut cmf = [[0.0; 4]; 8];
     g.bench_function("draw8_visible", |b| {
         b.iter(|| {
             let mut sum = 0.0;

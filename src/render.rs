@@ -144,7 +144,7 @@ pub fn packet<const L: usize>(mode: Mode, n: usize, u: f64, strategy: Wavelength
 #[inline(always)]
 pub fn repacket<const L: usize>(
     wl: &mut SampledWavelengths<L>,
-    cmf: &mut [[f64; 3]; L],
+    cmf: &mut [crate::spectrum::LaneCmf; L],
     mode: Mode,
     n: usize,
     u: f64,
@@ -163,7 +163,7 @@ pub fn repacket<const L: usize>(
 pub fn to_linear_srgb_with<const L: usize>(
     wl: &SampledWavelengths<L>,
     l: &crate::spectrum::SampledSpectrum<L>,
-    cmf: &[[f64; 3]; L],
+    cmf: &[crate::spectrum::LaneCmf; L],
 ) -> [f64; 3] {
     match wl.mode {
         Mode::Rgb => [fp::sanitize(l[0]), fp::sanitize(l[1]), fp::sanitize(l[2])],
@@ -274,7 +274,7 @@ fn render_tile<const L: usize>(
     let strata = strata(s.spp.max(1));
     // One packet per tile, redrawn in place for every sample.
     let mut wl = packet::<L>(mode, n, 0.5, s.wavelength_sampling);
-    let mut cmf = [[0.0; 3]; L];
+    let mut cmf = [[0.0; 4]; L];
     let (x0, x1) = (tx * TILE, ((tx + 1) * TILE).min(w));
     for (y, block_row) in (ty * TILE..((ty + 1) * TILE).min(h)).zip(block.chunks_exact_mut(TILE as usize)) {
         for (x, slot) in (x0..x1).zip(block_row.iter_mut()) {
@@ -405,7 +405,7 @@ fn render_tile_packets<const L: usize>(
     // (none where the projection does not cover the sample).
     let mut slots = [0usize; PACKET_LANES];
     let mut wls = [packet::<L>(mode, n, 0.5, s.wavelength_sampling); PACKET_LANES];
-    let mut cmfs = [[[0.0; 3]; L]; PACKET_LANES];
+    let mut cmfs = [[[0.0; 4]; L]; PACKET_LANES];
     let mut rays = [Ray::new(Default::default(), Default::default()); PACKET_LANES];
     let (mut xs, mut ys) = ([0.0; PACKET_LANES], [0.0; PACKET_LANES]);
     let mut mask;
@@ -437,7 +437,7 @@ fn render_tile_packets<const L: usize>(
         acc: &mut [[f64; 3]],
         slots: &[usize; PACKET_LANES],
         wls: &[SampledWavelengths<L>; PACKET_LANES],
-        cmfs: &[[[f64; 3]; L]; PACKET_LANES],
+        cmfs: &[[crate::spectrum::LaneCmf; L]; PACKET_LANES],
         rays: &[Ray; PACKET_LANES],
         mask: u32,
         count: usize,
@@ -566,7 +566,7 @@ mod tests {
             for y in 0..h {
                 for x in 0..w {
                     let ray = sc.camera.ray(x as f64 + 0.5, y as f64 + 0.5, w, h).unwrap();
-                    let rgb = to_linear_srgb_with(&wl, &tracer.radiance(&ray, &wl), &[[0.0; 3]; 3]);
+                    let rgb = to_linear_srgb_with(&wl, &tracer.radiance(&ray, &wl), &[[0.0; 4]; 3]);
                     let want = rgb.map(|v| v as f32);
                     assert_eq!(out.image.pixels[(y * w + x) as usize], want, "pixel ({x}, {y}), {threads} threads");
                     distinct.insert(want.map(f32::to_bits));

@@ -235,7 +235,7 @@ impl<const L: usize> SampledWavelengths<L> {
     #[inline(always)]
     fn stratified_in(n: usize, u: f64, p: LambdaPdf) -> Self {
         let mut wl = Self::spectral_empty(n as u16, lane_mask(n));
-        wl.fill_stratified::<false>(n, u, p, &mut [[0.0; 3]; L]);
+        wl.fill_stratified::<false>(n, u, p, &mut [[0.0; 4]; L]);
         wl
     }
 
@@ -250,7 +250,7 @@ impl<const L: usize> SampledWavelengths<L> {
     /// [`super::lane_cmf`] finds them, read from the rows the lane's importance bound was
     /// just read from (padding lanes' entries are left as they are).
     #[inline(always)]
-    fn fill_stratified<const CMF: bool>(&mut self, n: usize, u: f64, p: LambdaPdf, cmf: &mut [[f64; 3]; L]) {
+    fn fill_stratified<const CMF: bool>(&mut self, n: usize, u: f64, p: LambdaPdf, cmf: &mut [super::LaneCmf; L]) {
         // u in [0, 1] once (NaN → 0), so that each lane's position (i + u)/n lies in
         // [0, 1] without a clamp of its own.
         let u = unit_interval(u);
@@ -300,7 +300,7 @@ impl<const L: usize> SampledWavelengths<L> {
     /// compiled for the baseline. Both give the values of the lane-by-lane draw, bit for
     /// bit: the same operations on each lane, in the same order (a test compares them).
     #[inline(always)]
-    fn fill_visible_full<const CMF: bool>(&mut self, u: f64, cmf: &mut [[f64; 3]; L]) {
+    fn fill_visible_full<const CMF: bool>(&mut self, u: f64, cmf: &mut [super::LaneCmf; L]) {
         #[cfg(target_arch = "x86_64")]
         {
             if L.is_multiple_of(4) && std::arch::is_x86_feature_detected!("avx2") {
@@ -328,7 +328,7 @@ impl<const L: usize> SampledWavelengths<L> {
     /// The CPU must have AVX2, and L must be a multiple of four.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn fill_visible_full_avx2<const CMF: bool>(&mut self, u: f64, cmf: &mut [[f64; 3]; L]) {
+    unsafe fn fill_visible_full_avx2<const CMF: bool>(&mut self, u: f64, cmf: &mut [super::LaneCmf; L]) {
         use std::arch::x86_64::*;
         let cells = visible_cells();
         let rows = super::lane_rows();
@@ -390,12 +390,8 @@ impl<const L: usize> SampledWavelengths<L> {
                 unsafe { _mm_storeh_pd(&mut bound, hi) };
                 self.imp[i + t] = bound * self.weight[i + t];
                 if CMF {
-                    let c = &mut cmf[i + t];
-                    // SAFETY: c holds three f64: two from the low half, one from the high.
-                    unsafe {
-                        _mm_storeu_pd(c.as_mut_ptr(), _mm256_castpd256_pd128(v));
-                        _mm_store_sd(c.as_mut_ptr().add(2), hi);
-                    }
+                    // SAFETY: a `LaneCmf` holds four f64, the row's four values.
+                    unsafe { _mm256_storeu_pd(cmf[i + t].as_mut_ptr(), v) };
                 }
             }
         }
@@ -404,7 +400,7 @@ impl<const L: usize> SampledWavelengths<L> {
     /// The body of `fill_visible_full`: each step for all L lanes before the next, on
     /// arrays, with `u` already in [0, 1].
     #[inline(always)]
-    fn fill_visible_full_lanes<const CMF: bool>(&mut self, u: f64, cmf: &mut [[f64; 3]; L]) {
+    fn fill_visible_full_lanes<const CMF: bool>(&mut self, u: f64, cmf: &mut [super::LaneCmf; L]) {
         let cells = visible_cells();
         let rows = super::lane_rows();
         let inv_n = 1.0 / L as f64;
@@ -435,14 +431,14 @@ impl<const L: usize> SampledWavelengths<L> {
     /// This packet redrawn in place as [`SampledWavelengths::sample`] would return it.
     #[inline(always)]
     pub fn resample(&mut self, n: usize, u: f64, strategy: WavelengthSampling) {
-        self.resample_into::<false>(n, u, strategy, &mut [[0.0; 3]; L]);
+        self.resample_into::<false>(n, u, strategy, &mut [[0.0; 4]; L]);
     }
 
     /// `resample`, and `cmf` set to [`super::lane_cmf`] of the new packet for its carrying
     /// lanes (the film's weights, found while the draw has the lanes' 1 nm rows at hand;
     /// see [`super::project_lanes`]).
     #[inline(always)]
-    pub fn resample_with_cmf(&mut self, n: usize, u: f64, strategy: WavelengthSampling, cmf: &mut [[f64; 3]; L]) {
+    pub fn resample_with_cmf(&mut self, n: usize, u: f64, strategy: WavelengthSampling, cmf: &mut [super::LaneCmf; L]) {
         self.resample_into::<true>(n, u, strategy, cmf);
     }
 
@@ -452,7 +448,7 @@ impl<const L: usize> SampledWavelengths<L> {
         n: usize,
         u: f64,
         strategy: WavelengthSampling,
-        cmf: &mut [[f64; 3]; L],
+        cmf: &mut [super::LaneCmf; L],
     ) {
         debug_assert!(n >= 1 && n <= L && L <= 64);
         match strategy.placement {
@@ -711,11 +707,11 @@ mod tests {
             let want = through_from_lambdas::<L>(L, u, ALL[3]);
             let want_cmf = crate::spectrum::lane_cmf(&want);
             let mut wl = SampledWavelengths::<L>::sample(1, 0.4, ALL[1]);
-            let mut cmf = [[-1.0; 3]; L];
+            let mut cmf = [[-1.0; 4]; L];
             wl.resample_with_cmf(L, u, ALL[3], &mut cmf);
             assert_eq!((wl, cmf), (want, want_cmf), "L = {L}, u = {u}");
             let mut base = SampledWavelengths::<L>::sample(L, 0.4, ALL[1]);
-            let mut base_cmf = [[-1.0; 3]; L];
+            let mut base_cmf = [[-1.0; 4]; L];
             base.fill_visible_full_lanes::<true>(u, &mut base_cmf);
             assert_eq!((base, base_cmf), (want, want_cmf), "L = {L}, u = {u}");
             // Without the colour-matching functions the packet is the same.
@@ -757,7 +753,7 @@ mod tests {
             assert_eq!(wl, SampledWavelengths::<8>::sample(n, u, s), "{s:?} n = {n} u = {u}");
             // And drawn with the film's CIE functions: the same packet, and for every
             // carrying lane the functions the film would look up itself, to the bit.
-            let mut cmf = [[-1.0; 3]; 8];
+            let mut cmf = [[-1.0; 4]; 8];
             let mut again = SampledWavelengths::<8>::sample(8, 0.6, ALL[1]);
             again.resample_with_cmf(n, u, s, &mut cmf);
             assert_eq!(again, wl);

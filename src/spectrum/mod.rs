@@ -48,7 +48,8 @@ pub struct SampledWavelengths<const L: usize> {
     /// Per lane, 1/(pᵢ·n) (nm): pᵢ the lane's sampling density (1/nm), n the carrying
     /// lanes; what the film weighs the lane's radiance by, so that no division is left
     /// for the draw or the film. 0 for a padding lane that carries nothing; 1 for the
-    /// lanes of an RGB packet, which the film does not weigh.
+    /// lanes of an RGB packet, which the film does not weigh. Always finite and ≥ 0
+    /// (`project_lanes` relies on it).
     pub weight: [f64; L],
     /// Bit `i` set when lane `i` travels with this ray. A packet that splits at a
     /// dispersive interface hands each child the lanes that follow its direction.
@@ -274,19 +275,26 @@ pub(crate) fn dense_at(d: &[f64; DENSE_ROWS], knot: u16, frac: f64) -> f64 {
     d[k] + (d[k + 1] - d[k]) * frac
 }
 
-/// r̄, ḡ, b̄ (the sRGB primaries' colour-matching functions) at the knot and fraction of
-/// a lane: the 1 nm rows `knot` and `knot + 1` interpolated linearly (the knot clamped
-/// to the table, as every lookup does).
+/// What the film weighs a lane by: r̄, ḡ, b̄ (the sRGB primaries' colour-matching
+/// functions) at the lane's wavelength, then the importance bound there: the lane's two
+/// 32-byte [`LaneRow`]s interpolated whole. The film reads the first three; with the
+/// fourth the draw stores a lane's interpolated row in one write instead of two
+/// (`fill_visible_full_avx2`).
+pub type LaneCmf = [f64; 4];
+
+/// [`LaneCmf`] at the knot and fraction of a lane: the 1 nm rows `knot` and `knot + 1`
+/// interpolated linearly (the knot clamped to the table, as every lookup does).
 #[inline(always)]
-pub(crate) fn row_cmf(rows: &[LaneRow; DENSE_ROWS], knot: u16, frac: f64) -> [f64; 3] {
+pub(crate) fn row_cmf(rows: &[LaneRow; DENSE_ROWS], knot: u16, frac: f64) -> LaneCmf {
     row_cmf_at(rows, (knot as usize).min(DENSE_ROWS - 2), frac)
 }
 
-/// `row_cmf` at a row `k ≤ DENSE_ROWS − 2` already in range.
+/// `row_cmf` at a row `k ≤ DENSE_ROWS − 2` already in range; its fourth value is
+/// `row_bound`'s, to the bit.
 #[inline(always)]
-pub(crate) fn row_cmf_at(rows: &[LaneRow; DENSE_ROWS], k: usize, frac: f64) -> [f64; 3] {
+pub(crate) fn row_cmf_at(rows: &[LaneRow; DENSE_ROWS], k: usize, frac: f64) -> LaneCmf {
     let (a, b) = (rows[k].rgb, rows[k + 1].rgb);
-    [a[0] + (b[0] - a[0]) * frac, a[1] + (b[1] - a[1]) * frac, a[2] + (b[2] - a[2]) * frac]
+    [a[0] + (b[0] - a[0]) * frac, a[1] + (b[1] - a[1]) * frac, a[2] + (b[2] - a[2]) * frac, row_bound(rows, k, frac)]
 }
 
 /// The importance bound at row `k ≤ DENSE_ROWS − 2` and fraction `frac` of a lane: rows
@@ -299,7 +307,7 @@ pub(crate) fn row_bound(rows: &[LaneRow; DENSE_ROWS], k: usize, frac: f64) -> f6
 
 /// Per lane of a packet, the sRGB primaries' colour-matching functions r̄, ḡ, b̄ at its
 /// wavelength (padding lanes included): what the film weighs the lane's radiance by.
-pub fn lane_cmf<const L: usize>(wl: &SampledWavelengths<L>) -> [[f64; 3]; L] {
+pub fn lane_cmf<const L: usize>(wl: &SampledWavelengths<L>) -> [LaneCmf; L] {
     let rows = lane_rows();
     std::array::from_fn(|i| row_cmf(rows, wl.knot[i], wl.frac[i]))
 }
@@ -308,23 +316,25 @@ pub fn lane_cmf<const L: usize>(wl: &SampledWavelengths<L>) -> [[f64; 3]; L] {
 /// functions `cmf` ([`lane_cmf`], or as a redraw found them): Σ over carrying lanes of
 /// sanitize(Lᵢ)·wᵢ · (r̄, ḡ, b̄)(λᵢ), wᵢ = 1/(pᵢ·n) the lane's weight, n the carrying
 /// lanes; the same as M·XYZ of the CIE projection, M applied to the rows instead of to
-/// every sample. Padding lanes (weight 0) are skipped.
+/// every sample. A padding lane (weight 0, finite `cmf`) adds ±0 to each sum, which
+/// changes none of them (a sum that starts at +0 stays +0 under ±0).
 #[inline(always)]
 pub fn project_lanes<const L: usize>(
     wl: &SampledWavelengths<L>,
     l: &SampledSpectrum<L>,
-    cmf: &[[f64; 3]; L],
+    cmf: &[LaneCmf; L],
 ) -> [f64; 3] {
-    // Without branches (`sanitize` is two selects): a padding lane adds +0, which leaves
-    // each sum as it is (a sum that starts at +0 is never −0).
+    // Without branches (`sanitize` is two selects) and without a test of the weight:
+    // sanitize(Lᵢ) is finite, every weight finite and ≥ 0 and every `cmf` entry finite,
+    // so a padding lane's terms are ±0. (Selecting +0 for them, as before, cost 2.4 M of
+    // 329 M instructions, whitted1980 at 160×120; the sums are the same bits.)
     let mut rgb = [0.0; 3];
     for i in 0..L {
-        let keep = wl.weight[i] > 0.0;
+        debug_assert!(wl.weight[i] >= 0.0 && wl.weight[i].is_finite() && cmf[i].iter().all(|c| c.is_finite()));
         let w = crate::math::fp::sanitize(l[i]) * wl.weight[i];
         let c = cmf[i];
         for k in 0..3 {
-            let t = w * c[k];
-            rgb[k] += if keep { t } else { 0.0 };
+            rgb[k] += w * c[k];
         }
     }
     rgb

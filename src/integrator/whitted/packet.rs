@@ -959,14 +959,17 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                     let (fd, fs, scale) = (f.fd[i], f.fs[i], f.scale[i]);
                     // The cut's maximum over the carrying channels; for wide packets in
                     // four partial maxima, which vectorise (the value does not depend on
-                    // the order: NaN is skipped and the start is +0).
+                    // the order: NaN is skipped and the start is +0). A channel outside
+                    // the mask is a padding lane (packets never split), whose importance
+                    // is 0: its product is ±0 or NaN, which leave the maximum as it is, so
+                    // no select keeps it out (2.6 M of 329 M instructions, whitted1980).
+                    debug_assert!((0..L).all(|c| (wl.mask >> c) & 1 != 0 || imp[c] == 0.0));
                     let mut mm = [0.0f64; 4];
                     let u = &mut lv.unblocked[i].0;
                     let part = if L > 4 { 4 } else { 1 };
                     for c in 0..L {
                         u[c] = (cd[c] * fd + ks[c] * fs) * (e[c] * scale);
                         let v = u[c] * w[c] * imp[c];
-                        let v = if (wl.mask >> c) & 1 != 0 { v } else { 0.0 };
                         let j = c % part;
                         mm[j] = greater(v, mm[j]);
                     }
