@@ -17,7 +17,8 @@
 //!   widens to whole decades, so it always has decade ticks). If no point is drawable, an auto
 //!   range is an `Err`; with both ranges given, an empty plot is a valid image of bare axes.
 //! - An explicit range must be finite with `lo < hi`, and `lo > 0` on a log axis. Points outside
-//!   it are clipped at the frame.
+//!   it are clipped at the frame; a curve reaching more than `CLIP_SPANS` spans beyond the
+//!   frame is cut there first, so plotters' pixel arithmetic never overflows.
 
 use plotters::coord::ranged1d::{AsRangedCoord, Ranged, ValueFormatter};
 use plotters::coord::CoordTranslate;
@@ -149,6 +150,16 @@ pub struct Plot {
 struct Prepared<'a> {
     series: &'a Series,
     runs: Vec<Vec<(f64, f64)>>,
+    /// Whether the series has a drawable point (its runs may still all be clipped off).
+    drawable: bool,
+}
+
+impl Prepared<'_> {
+    /// The runs clipped to `CLIP_SPANS` around the frame (`clip_run`).
+    fn clipped(self, xr: (f64, f64), yr: (f64, f64), log: (bool, bool)) -> Self {
+        let runs = self.runs.iter().flat_map(|r| clip_run(r, xr, yr, log)).collect();
+        Prepared { runs, ..self }
+    }
 }
 
 /// Pixel sizes of a series' line and marker, shared by the curves and the legend.
@@ -190,6 +201,8 @@ impl Plot {
         let pts = || prepared.iter().flat_map(|p| p.runs.iter().flatten());
         let xr = axis_range(&self.x, "x", pts().map(|p| p.0))?;
         let yr = axis_range(&self.y, "y", pts().map(|p| p.1))?;
+        let prepared: Vec<Prepared> =
+            prepared.into_iter().map(|p| p.clipped(xr, yr, (self.x.log, self.y.log))).collect();
 
         let (w, h) = (self.width, self.height);
         let mut buf = vec![255u8; w as usize * h as usize * 3];
@@ -317,7 +330,7 @@ impl Plot {
     ) -> Result<(), String> {
         let names: Vec<String> = prepared
             .iter()
-            .map(|p| if p.runs.is_empty() { format!("{} (no data)", p.series.name) } else { p.series.name.clone() })
+            .map(|p| if p.drawable { p.series.name.clone() } else { format!("{} (no data)", p.series.name) })
             .collect();
         let mut text_w = 0;
         for n in &names {
@@ -384,6 +397,105 @@ fn plotters_err<E: std::fmt::Display>(e: E) -> String {
     format!("plot: drawing failed: {e}")
 }
 
+/// How far beyond the frame, in spans of each axis (of log₁₀ on a log axis), a curve is
+/// still handed to plotters: farther pieces are clipped off first, because plotters turns
+/// coordinates into `i32` pixels and adds offsets to them, which overflows (a panic in a
+/// debug build) for points like y = 1e300 on a unit axis. Eight spans keep every pixel
+/// coordinate within about 17 × 8192.
+const CLIP_SPANS: f64 = 8.0;
+
+/// The pieces of `run` within `CLIP_SPANS` of the frame `xr` × `yr`: each segment clipped
+/// to that window (Liang–Barsky, in the axes' drawn coordinates: log₁₀ on a log axis, where
+/// a segment is straight on screen), so the part inside the frame is drawn as before. A
+/// segment that leaves the window ends its piece; a point inside it is kept as it is.
+fn clip_run(run: &[(f64, f64)], xr: (f64, f64), yr: (f64, f64), log: (bool, bool)) -> Vec<Vec<(f64, f64)>> {
+    let to = |v: f64, l: bool| if l { v.log10() } else { v };
+    let from = |v: f64, l: bool| if l { 10f64.powf(v) } else { v };
+    // On a log axis the window stays within f64's decades, so its edges map back to
+    // positive finite values.
+    let window = |(lo, hi): (f64, f64), l: bool| {
+        let (a, b) = (to(lo, l), to(hi, l));
+        let (a, b) = (a - CLIP_SPANS * (b - a), b + CLIP_SPANS * (b - a));
+        if l {
+            (a.max(-300.0), b.min(300.0))
+        } else {
+            (a, b)
+        }
+    };
+    let (wx, wy) = (window(xr, log.0), window(yr, log.1));
+    let inside = |(x, y): (f64, f64)| (wx.0..=wx.1).contains(&x) && (wy.0..=wy.1).contains(&y);
+    let pts: Vec<(f64, f64)> = run.iter().map(|&(x, y)| (to(x, log.0), to(y, log.1))).collect();
+    let back = |(x, y): (f64, f64)| (from(x, log.0), from(y, log.1));
+    let mut out = Vec::new();
+    if pts.len() == 1 {
+        if inside(pts[0]) {
+            out.push(run.to_vec());
+        }
+        return out;
+    }
+    let mut cur: Vec<(f64, f64)> = Vec::new();
+    for (k, w) in pts.windows(2).enumerate() {
+        let (a, b) = (w[0], w[1]);
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        // Each edge as (p, q, the coordinate it fixes): the segment is inside it where
+        // p·t ≤ q. The ends cut at an edge are put on it exactly (far points leave
+        // a + t·d no digits to land there by itself).
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        let (mut e0, mut e1) = (None, None);
+        let edges = [
+            (-dx, a.0 - wx.0, (0, wx.0)),
+            (dx, wx.1 - a.0, (0, wx.1)),
+            (-dy, a.1 - wy.0, (1, wy.0)),
+            (dy, wy.1 - a.1, (1, wy.1)),
+        ];
+        for (p, q, edge) in edges {
+            if p == 0.0 {
+                if q < 0.0 {
+                    t0 = 2.0; // parallel to this edge and outside it
+                }
+            } else if p < 0.0 {
+                if q / p > t0 {
+                    (t0, e0) = (q / p, Some(edge));
+                }
+            } else if q / p < t1 {
+                (t1, e1) = (q / p, Some(edge));
+            }
+        }
+        let at = |t: f64, edge: Option<(usize, f64)>| {
+            let mut v = (a.0 + t * dx, a.1 + t * dy);
+            match edge {
+                Some((0, c)) => v.0 = c,
+                Some((_, c)) => v.1 = c,
+                None => {}
+            }
+            back(v)
+        };
+        if t0 > t1 || t0.is_nan() || t1.is_nan() {
+            if !cur.is_empty() {
+                out.push(std::mem::take(&mut cur));
+            }
+            continue;
+        }
+        // The run's own points where the segment does not cross the window's edge.
+        let start = if t0 == 0.0 { run[k] } else { at(t0, e0) };
+        let end = if t1 == 1.0 { run[k + 1] } else { at(t1, e1) };
+        if t0 > 0.0 && !cur.is_empty() {
+            out.push(std::mem::take(&mut cur));
+        }
+        if cur.is_empty() {
+            cur.push(start);
+        }
+        cur.push(end);
+        if t1 < 1.0 {
+            out.push(std::mem::take(&mut cur));
+        }
+    }
+    if !cur.is_empty() {
+        out.push(cur);
+    }
+    out
+}
+
 /// Cuts a series into runs of drawable points: finite, and positive on a log axis.
 fn prepare(series: &Series, x_log: bool, y_log: bool) -> Prepared<'_> {
     let ok = |v: f64, log: bool| v.is_finite() && (!log || v > 0.0);
@@ -399,7 +511,7 @@ fn prepare(series: &Series, x_log: bool, y_log: bool) -> Prepared<'_> {
     if !run.is_empty() {
         runs.push(run);
     }
-    Prepared { series, runs }
+    Prepared { series, drawable: !runs.is_empty(), runs }
 }
 
 /// The range of one axis: the explicit one, checked, or one fitted to the drawable values.
@@ -650,6 +762,30 @@ mod tests {
         assert_eq!(decode(&p.to_png().unwrap()).dimensions(), (800, 600));
         // A flat series still gets a window around its value.
         assert_eq!(axis_range(&Axis::linear("y"), "y", [2.0, 2.0].into_iter()).unwrap(), (1.0, 3.0));
+    }
+
+    #[test]
+    fn curves_are_clipped_to_eight_spans_around_the_frame() {
+        let unit = ((0.0, 1.0), (0.0, 1.0));
+        let clip = |run: &[(f64, f64)], log| clip_run(run, unit.0, unit.1, log);
+        // Inside: the points themselves.
+        let inside = [(0.0, 0.0), (0.25, 0.75), (1.0, 1.0)];
+        assert_eq!(clip(&inside, (false, false)), vec![inside.to_vec()]);
+        // Out to y = 1e300: cut at the window's top, y = 1 + 8.
+        assert_eq!(clip(&[(0.5, 0.5), (0.5, 1e300)], (false, false)), vec![vec![(0.5, 0.5), (0.5, 9.0)]]);
+        // Out and back in: two pieces, each ending on the window's edge.
+        assert_eq!(
+            clip(&[(0.0, 0.0), (0.0, -1e300), (1.0, 0.0)], (false, false)),
+            vec![vec![(0.0, 0.0), (0.0, -8.0)], vec![(1.0, -8.0), (1.0, 0.0)]]
+        );
+        // Wholly outside, and a lone point outside: nothing.
+        assert!(clip(&[(20.0, 0.0), (30.0, 0.5)], (false, false)).is_empty());
+        assert!(clip(&[(0.5, -9.5)], (false, false)).is_empty());
+        // On a log axis the window is in decades: 1..10 reaches 10^-8..10^9.
+        let log = clip_run(&[(0.5, 1.0), (0.5, 1e300)], (0.0, 1.0), (1.0, 10.0), (false, true));
+        assert_eq!(log.len(), 1);
+        assert_eq!(log[0][0], (0.5, 1.0));
+        assert!((log[0][1].1 / 1e9 - 1.0).abs() < 1e-12, "{:?}", log[0][1]);
     }
 
     #[test]
