@@ -183,6 +183,30 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         (SampledSpectrum(n), true)
     }
 
+    /// `interface` where no index is dispersive (the packets' case, `Packets::new`): both
+    /// sides as one value each, the value every lane of `interface`'s n1 and n2 holds, and
+    /// the media stack beyond. The packets read lane 0 only, so the spectra are not built.
+    #[inline]
+    pub(super) fn interface_uniform(
+        &self,
+        si: &SurfaceInteraction,
+        m: &Material,
+        media: MediumStack,
+    ) -> (f64, f64, MediumStack) {
+        debug_assert!(!m.ior.is_dispersive());
+        let n_of = |stack: &MediumStack| match stack.top() {
+            None => 1.0,
+            Some(o) => self.material_of(o).ior.n(LAMBDA_D_NM),
+        };
+        let nm = m.ior.n(LAMBDA_D_NM);
+        if si.entering {
+            (n_of(&media), nm, media.entered(si.object))
+        } else {
+            let inner = media.left(si.object);
+            (nm, n_of(&inner), inner)
+        }
+    }
+
     /// The indices on the near (n1) and far (n2) side of the interface at `si`, per lane,
     /// the media stack on its far side (entering pushes the object, leaving removes it),
     /// and whether either side is dispersive (if not, every lane of n1 and of n2 holds the

@@ -1080,14 +1080,16 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             let is_t = m.is_transparent();
             let (n, d) = (lv.nv[i], lv.dv[i]);
             let cos_i = (-d.dot(n)).clamp(0.0, 1.0);
-            // No index is dispersive (`Packets::new`): both sides are one value in every
-            // lane (`interface`), and lane 0 answers for all.
-            let (n1, n2, media_t, _) = self.interface(si, m, media[i], wl);
             lv.kr[i] = m.reflect.sample(wl);
             let mut dir = None;
+            let mut media_t = media[i];
             if is_t {
+                // No index is dispersive (`Packets::new`): both sides are one value in
+                // every lane (`interface_uniform`); a mirror needs neither.
+                let (n1, n2, beyond) = self.interface_uniform(si, m, media[i]);
+                media_t = beyond;
                 let rt = m.transmit.sample(wl);
-                let fr = fresnel_refract(m.fresnel, d, n, cos_i, n1[0], n2[0]);
+                let fr = fresnel_refract(m.fresnel, d, n, cos_i, n1, n2);
                 dir = fresnel_terms(fr, &rt, &mut lv.kr[i], &mut lv.kt[i]);
                 transparent |= 1 << i;
                 lv.lt[i] = SampledSpectrum::zero();
