@@ -582,9 +582,14 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
             return l;
         }
 
-        // Indices on both sides, per lane.
+        // Indices on both sides, per lane (a mirror needs neither: the placeholders are
+        // read only where the material is transparent).
         let cos_i = (-d.dot(n)).clamp(0.0, 1.0);
-        let (n1, n2, media_t, dispersive) = self.interface(si, m, media, wl);
+        let (n1, n2, media_t, dispersive) = if transparent {
+            self.interface(si, m, media, wl)
+        } else {
+            (SampledSpectrum::splat(1.0), SampledSpectrum::splat(1.0), media, false)
+        };
         let rs = m.reflect.sample(wl);
         let rt = if transparent { m.transmit.sample(wl) } else { SampledSpectrum::zero() };
 

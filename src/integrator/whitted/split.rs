@@ -256,7 +256,12 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         if !m.is_reflective() && !transparent {
             return l;
         }
-        let (n1, n2, media_t, _) = self.interface(s0, m, media, wl);
+        // A mirror needs no indices: the placeholders are read only where it is transparent.
+        let (n1, n2, media_t, _) = if transparent {
+            self.interface(s0, m, media, wl)
+        } else {
+            (SampledSpectrum::splat(1.0), SampledSpectrum::splat(1.0), media, false)
+        };
         let rs = m.reflect.sample(wl);
         let rt = if transparent { m.transmit.sample(wl) } else { SampledSpectrum::zero() };
         let share = wl.share(1);
