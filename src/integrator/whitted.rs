@@ -185,7 +185,10 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
 
     /// `interface` where no index is dispersive (the packets' case, `Packets::new`): both
     /// sides as one value each, the value every lane of `interface`'s n1 and n2 holds, and
-    /// the media stack beyond. The packets read lane 0 only, so the spectra are not built.
+    /// the media stack beyond. The packets read lane 0 only, so the spectra are not built:
+    /// through `interface` with the packet's lane 0 instead, whitted1980 (160×120) took
+    /// 249.8 M instructions against 247.3 M in RGB mode and 320.5 M against 318.3 M in
+    /// spectral mode.
     #[inline]
     pub(super) fn interface_uniform(
         &self,

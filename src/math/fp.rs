@@ -439,6 +439,17 @@ pub fn floor_i64(x: f64) -> i64 {
     t.saturating_sub(((t as f64) > x) as i64)
 }
 
+/// `a` if it is greater than `b`, else `b` (so `b` when `a` is NaN): the maximum that
+/// skips a NaN `a`, as one select, which vectorises where `f64::max`'s NaN rule does not.
+#[inline(always)]
+pub fn greater(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
 /// Replace NaN by zero and clamp to `[0, MAX_SAMPLE_RADIANCE]`: the last guard before a
 /// sample is splatted to the film. Two selects without a branch (NaN fails both
 /// comparisons), so that the lanes of a spectrum are sanitised together; −0 stays −0, as

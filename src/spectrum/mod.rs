@@ -410,19 +410,19 @@ impl<const L: usize> SampledSpectrum<L> {
             for i in (0..L - L % 2).step_by(2) {
                 for j in 0..2 {
                     let v = self.0[i + j];
-                    a[j] = if v > a[j] { v } else { a[j] };
+                    a[j] = crate::math::fp::greater(v, a[j]);
                 }
             }
             if L % 2 == 1 {
                 let v = self.0[L - 1];
-                a[0] = if v > a[0] { v } else { a[0] };
+                a[0] = crate::math::fp::greater(v, a[0]);
             }
-            return if a[1] > a[0] { a[1] } else { a[0] };
+            return crate::math::fp::greater(a[1], a[0]);
         }
         let mut m = 0.0f64;
         for i in 0..L {
             let v = if (mask >> i) & 1 != 0 { self.0[i] } else { 0.0 };
-            m = if v > m { v } else { m };
+            m = crate::math::fp::greater(v, m);
         }
         m
     }

@@ -518,17 +518,6 @@ fn aabox(
     (hit, out, face)
 }
 
-/// `a` if it is greater than `b`, else `b` (so `b` when `a` is NaN): one select, which
-/// vectorises where `f64::max`'s NaN rule does not.
-#[inline(always)]
-fn greater(a: f64, b: f64) -> f64 {
-    if a > b {
-        a
-    } else {
-        b
-    }
-}
-
 /// A light as the feeler kernel sees it.
 #[derive(Clone, Copy)]
 enum Source {
@@ -670,7 +659,7 @@ fn feelers_lanes(lit: &Lit, src: Source, out: &mut Feelers) {
         (out.fd[i], out.fs[i], out.scale[i]) = (fd, fs, scale[i]);
         // The origin pushed off the surface (`offset_origin_err`).
         let (px, py, pz) = (lit.p[0][i], lit.p[1][i], lit.p[2][i]);
-        let pa = greater(greater(px.abs(), py.abs()), pz.abs());
+        let pa = fp::greater(fp::greater(px.abs(), py.abs()), pz.abs());
         let so = (fp::ORIGIN_OFFSET_REL * (1.0 + pa)).max(fp::P_ERR_OFFSET_FACTOR * lit.p_err[i]);
         let (nx, ny, nz) = (lit.n[0][i], lit.n[1][i], lit.n[2][i]);
         let (ox, oy, oz) = (nx * so, ny * so, nz * so);
@@ -971,9 +960,9 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                         u[c] = (cd[c] * fd + ks[c] * fs) * (e[c] * scale);
                         let v = u[c] * w[c] * imp[c];
                         let j = c % part;
-                        mm[j] = greater(v, mm[j]);
+                        mm[j] = fp::greater(v, mm[j]);
                     }
-                    let m = greater(greater(mm[0], mm[1]), greater(mm[2], mm[3]));
+                    let m = fp::greater(fp::greater(mm[0], mm[1]), fp::greater(mm[2], mm[3]));
                     cast |= Mask::from(m >= fp::FEELER_CUTOFF) << i;
                 }
                 if cast == 0 {
