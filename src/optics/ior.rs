@@ -216,7 +216,7 @@ impl Ior {
     #[inline]
     pub fn n_lane<const L: usize>(&self, wl: &SampledWavelengths<L>, i: usize) -> f64 {
         match self {
-            Ior::Table(t) if let Some(d) = &t.dense => crate::spectrum::dense_at(d, wl.knot[i], wl.frac[i]),
+            Ior::Table(t) if let Some(d) = &t.dense => wl.dense_lane(d, i),
             _ => self.n(wl.lambda_nm[i]),
         }
     }

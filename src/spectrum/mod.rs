@@ -57,8 +57,11 @@ pub struct SampledWavelengths<const L: usize> {
     /// Whether the lanes are wavelengths or RGB channels.
     pub mode: Mode,
     /// Per lane, the 1 nm table row below the wavelength (λ = 360 + knot + frac), shared by
-    /// every tabulated spectrum the lane is evaluated on.
-    pub knot: [u16; L],
+    /// every tabulated spectrum the lane is evaluated on. Always at most `DENSE_ROWS − 2`:
+    /// every write clamps it (`set_lane`, `set_lane_in_range`, the draws of `lambda.rs`,
+    /// padding's 0), and the field is private to `spectrum` so that nothing else writes
+    /// it; `dense_lane` reads its two rows without a clamp or bounds check on that.
+    knot: [u16; L],
     /// Per lane, the fraction between `knot` and the next row.
     pub frac: [f64; L],
     /// Lanes carrying light in the pixel sample this packet came from (non-zero
@@ -261,18 +264,43 @@ pub(crate) struct LaneRow {
     pub bound: f64,
 }
 
-/// `f` at the 1 nm rows 360..=830 nm: a dense table for [`dense_at`].
+/// `f` at the 1 nm rows 360..=830 nm: a dense table for [`SampledWavelengths::dense_lane`].
 pub(crate) fn dense_rows(f: impl Fn(f64) -> f64) -> [f64; DENSE_ROWS] {
     std::array::from_fn(|k| f(LAMBDA_MIN_NM + k as f64))
 }
 
-/// A dense 1 nm table (`DENSE_ROWS` rows from 360 nm) at a lane's knot and fraction: rows
-/// `knot` and `knot + 1` interpolated linearly (the knot clamped to the table, so neither
-/// read needs a bounds check). Spectra and index tables are read this way.
-#[inline(always)]
-pub(crate) fn dense_at(d: &[f64; DENSE_ROWS], knot: u16, frac: f64) -> f64 {
-    let k = (knot as usize).min(DENSE_ROWS - 2);
-    d[k] + (d[k + 1] - d[k]) * frac
+impl<const L: usize> SampledWavelengths<L> {
+    /// A dense 1 nm table (`DENSE_ROWS` rows from 360 nm) at lane `i`: rows `knot` and
+    /// `knot + 1` interpolated linearly by the lane's fraction. Spectra and index tables
+    /// are read this way. The knot is in range by the field's invariant, so the two reads
+    /// take neither a clamp nor a bounds check. With the clamp, two of a lane's eight
+    /// instructions, whitted1980 (160×120, spectral) took 318.3 M instructions; without,
+    /// 311.7 M.
+    #[inline(always)]
+    pub(crate) fn dense_lane(&self, d: &[f64; DENSE_ROWS], i: usize) -> f64 {
+        let k = self.knot[i] as usize;
+        debug_assert!(k <= DENSE_ROWS - 2);
+        // SAFETY: k ≤ DENSE_ROWS − 2 (the `knot` field's invariant: every write clamps
+        // it, and only this module and its children write it), so rows k and k + 1 lie
+        // in the table.
+        let (a, b) = unsafe { (*d.get_unchecked(k), *d.get_unchecked(k + 1)) };
+        a + (b - a) * self.frac[i]
+    }
+
+    /// `dense_lane` at every lane (which the compiler pairs into SSE2 vectors). An AVX2
+    /// version, four lanes an instruction behind a CPU check, took whitted1980 (160×120,
+    /// spectral) from 312.7 M to 314.6 M instructions: the check, the call and the copy
+    /// of its result cost more than the two instructions a lane it saved.
+    #[inline(always)]
+    pub(crate) fn dense_lanes(&self, d: &[f64; DENSE_ROWS]) -> [f64; L] {
+        std::array::from_fn(|i| self.dense_lane(d, i))
+    }
+
+    /// The row `knot` of lane `i` (at most `DENSE_ROWS − 2`).
+    #[inline]
+    pub fn knot(&self, i: usize) -> usize {
+        self.knot[i] as usize
+    }
 }
 
 /// What the film weighs a lane by: r̄, ḡ, b̄ (the sRGB primaries' colour-matching

@@ -224,13 +224,7 @@ impl Spectrum {
     #[inline]
     fn sample_spectral<const L: usize>(&self, wl: &SampledWavelengths<L>) -> SampledSpectrum<L> {
         match &self.dense {
-            Some(d) => {
-                let mut out = [0.0; L];
-                for i in 0..L {
-                    out[i] = super::dense_at(d, wl.knot[i], wl.frac[i]);
-                }
-                SampledSpectrum(out)
-            }
+            Some(d) => SampledSpectrum(wl.dense_lanes(d)),
             None => self.eval_lanes(wl),
         }
     }
