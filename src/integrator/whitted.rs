@@ -406,11 +406,21 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
             }
             let n = if si.entering { si.n } else { -si.n };
             let cos_i = (-ray.dir.dot(n)).clamp(0.0, 1.0);
-            let (n1, n2, next, _) = self.interface(&si, m, media, wl);
+            let (n1, n2, next, dispersive) = self.interface(&si, m, media, wl);
             let rt = m.transmit.sample(wl);
-            for i in 0..L {
-                let f = fresnel::reflectance(m.fresnel, cos_i, n1[i], n2[i]).unwrap_or(0.0);
-                t[i] *= rt[i] * (1.0 - f);
+            if dispersive {
+                for i in 0..L {
+                    let f = fresnel::reflectance(m.fresnel, cos_i, n1[i], n2[i]).unwrap_or(0.0);
+                    t[i] *= rt[i] * (1.0 - f);
+                }
+            } else {
+                // One index on each side: every lane's Fresnel term is the same number,
+                // found once (whitted1980, 160×120: 308.6 M instructions against 311.7 M
+                // lane by lane in spectral mode, 245.6 M against 246.4 M in RGB mode).
+                let f = fresnel::reflectance(m.fresnel, cos_i, n1[0], n2[0]).unwrap_or(0.0);
+                for i in 0..L {
+                    t[i] *= rt[i] * (1.0 - f);
+                }
             }
             if t.max_in(wl.mask) <= 0.0 {
                 return SampledSpectrum::zero();

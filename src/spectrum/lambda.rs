@@ -374,8 +374,17 @@ impl<const L: usize> SampledWavelengths<L> {
                 _mm_storel_epi64(self.knot.as_mut_ptr().add(i) as *mut __m128i, _mm_packus_epi32(k, k));
                 _mm_storeu_si128(kk.as_mut_ptr() as *mut __m128i, k);
             }
+            // Each lane's fraction is broadcast from the register, not read back from
+            // the array just stored (a 32-byte store read as 8-byte loads): the read-backs,
+            // and those of the weights, were the draw's slowest instructions (`perf`).
+            let fr = [
+                _mm256_permute4x64_pd::<0x00>(frac),
+                _mm256_permute4x64_pd::<0x55>(frac),
+                _mm256_permute4x64_pd::<0xAA>(frac),
+                _mm256_permute4x64_pd::<0xFF>(frac),
+            ];
+            let mut hi = [_mm_setzero_pd(); 4];
             for t in 0..4 {
-                let f = _mm256_broadcast_sd(&self.frac[i + t]);
                 // SAFETY: row k ≤ DENSE_ROWS − 2, so rows k and k + 1 lie in the table;
                 // rows are 32 bytes, aligned to 32 (`LaneRow`).
                 let (r0, r1) = unsafe {
@@ -383,17 +392,18 @@ impl<const L: usize> SampledWavelengths<L> {
                     (_mm256_load_pd(r), _mm256_load_pd(r.add(4)))
                 };
                 // (r̄, ḡ, b̄, bound) at the lane: one interpolation for all four.
-                let v = _mm256_add_pd(r0, _mm256_mul_pd(_mm256_sub_pd(r1, r0), f));
-                let hi = _mm256_extractf128_pd::<1>(v);
-                let mut bound = 0.0;
-                // SAFETY: `bound` is one f64, the high half's one value.
-                unsafe { _mm_storeh_pd(&mut bound, hi) };
-                self.imp[i + t] = bound * self.weight[i + t];
+                let v = _mm256_add_pd(r0, _mm256_mul_pd(_mm256_sub_pd(r1, r0), fr[t]));
+                hi[t] = _mm256_extractf128_pd::<1>(v);
                 if CMF {
                     // SAFETY: a `LaneCmf` holds four f64, the row's four values.
                     unsafe { _mm256_storeu_pd(cmf[i + t].as_mut_ptr(), v) };
                 }
             }
+            // The four lanes' bounds (each row's fourth value) as one vector, times the
+            // weights: the importance, one product a lane as before.
+            let bounds = _mm256_set_m128d(_mm_unpackhi_pd(hi[2], hi[3]), _mm_unpackhi_pd(hi[0], hi[1]));
+            // SAFETY: lanes i..i + 4 lie in the L-lane array.
+            unsafe { _mm256_storeu_pd(self.imp.as_mut_ptr().add(i), _mm256_mul_pd(bounds, weight)) };
         }
     }
 
