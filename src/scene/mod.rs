@@ -639,7 +639,8 @@ impl Scene {
     /// Whether a ray that leaves the surface of object `i` at a point with outward normal
     /// `n` along `dir` certainly never meets object `i` again: a flat object (a plane,
     /// polygon or triangle: the ray leaves its plane for good), or a convex solid (a
-    /// sphere, box or polyhedron, under any affine map) that the ray leaves towards its
+    /// sphere, box, polyhedron or super-ellipsoid with both exponents at most 2, under any
+    /// affine map) that the ray leaves towards its
     /// outside (n·dir > 0). The ray's origin lies off the surface on the ray's side
     /// (`SurfaceInteraction::spawn`), so a test of the object would find nothing.
     #[inline]
@@ -655,9 +656,10 @@ impl Scene {
     /// neither.
     #[inline]
     pub fn leaving(&self, i: u32) -> Leaving {
-        match self.objects[i as usize].shape {
+        match &self.objects[i as usize].shape {
             Shape::Plane(_) | Shape::Polygon(_) | Shape::Triangle(_) | Shape::MeshTriangle(_) => Leaving::Flat,
             Shape::Sphere(_) | Shape::Box(_) | Shape::Polyhedron(_) => Leaving::Convex,
+            Shape::Superquadric(s) if s.is_convex() => Leaving::Convex,
             _ => Leaving::Other,
         }
     }
@@ -942,11 +944,13 @@ mod tests {
 
     #[test]
     fn rays_leaving_a_flat_or_convex_surface_outwards_find_what_the_full_search_finds() {
-        // From points on a sphere, a turned box, a polyhedron (a tetrahedron), a plane and
-        // a turned polygon, rays in random directions (outwards and inwards): where
+        // From points on a sphere, a turned box, a polyhedron (a tetrahedron), a plane, a
+        // turned polygon and a near-box super-ellipsoid (e1 = 0.25, e2 = 0.5, the peers'
+        // primitives), rays in random directions (outwards and inwards): where
         // `never_returns` says the object cannot be met again, the search without it gives
-        // the full search's answer, bit for bit. A torus (not convex) never qualifies,
-        // nor a solid left inwards (those rays meet the solid's far side first).
+        // the full search's answer, bit for bit. A torus and a super-ellipsoid with e1 = 3
+        // (pinched: not convex) never qualify, nor a solid left inwards (those rays meet
+        // the solid's far side first).
         let s = load(
             "[[object]]\nshape = \"plane\"\nnormal = [0, 1, 0]\noffset = 0\n\
              [[object]]\nshape = \"sphere\"\ncenter = [0, 1, 0]\nradius = 0.7\n\
@@ -958,12 +962,16 @@ mod tests {
              [[object]]\nshape = \"polygon\"\nvertices = [[-1, 0, 0], [1, 0, 0], [0, 1.5, 0]]\n\
              transform = [{ rotate = [1, 0, 0, 20] }, { translate = [0.2, 0.3, -1.4] }]\n\
              [[object]]\nshape = \"torus\"\nmajor_radius = 0.5\nminor_radius = 0.2\n\
-             transform = [{ translate = [0.3, 1.2, 1.5] }]\n",
+             transform = [{ translate = [0.3, 1.2, 1.5] }]\n\
+             [[object]]\nshape = \"superellipsoid\"\nradii = [1, 1, 1]\ne1 = 0.25\ne2 = 0.5\n\
+             transform = [{ scale = 0.45 }, { rotate = [0, 1, 0, -30] }, { translate = [1.5, 0.5, 1.4] }]\n\
+             [[object]]\nshape = \"superellipsoid\"\nradii = [1, 1, 1]\ne1 = 3\ne2 = 1\n\
+             transform = [{ scale = 0.45 }, { translate = [-1.3, 0.7, -1.5] }]\n",
         );
         let mut rng = Rng::for_pixel(5, 0);
         let mut next = move || rng.next_f64();
         let mut stats = Stats::default();
-        let (mut skipped, mut kept) = ([0usize; 6], [0usize; 6]);
+        let (mut skipped, mut kept) = ([0usize; 8], [0usize; 8]);
         for _ in 0..40_000 {
             let eye = Vec3::new(next() * 8.0 - 4.0, next() * 3.0 + 0.05, next() * 8.0 - 4.0);
             let target = Vec3::new(next() * 4.0 - 2.0, next() * 1.5, next() * 4.0 - 2.0);
@@ -988,11 +996,17 @@ mod tests {
                 kept[o] += 1;
             }
         }
-        // Flat objects qualify in every direction, solids only outwards, the torus never.
-        assert!(kept[0] == 0 && kept[4] == 0 && skipped[5] == 0, "skipped {skipped:?}, kept {kept:?}");
+        // Flat objects qualify in every direction, solids only outwards, the torus and the
+        // pinched super-ellipsoid never.
+        assert!(
+            kept[0] == 0 && kept[4] == 0 && skipped[5] == 0 && skipped[7] == 0,
+            "skipped {skipped:?}, kept {kept:?}"
+        );
         // Floors, not counts: every object was left both ways often enough to be compared.
         assert!(
-            skipped.iter().take(5).all(|&n| n > 300) && kept[1..4].iter().all(|&n| n > 300),
+            [0, 1, 2, 3, 4, 6].iter().all(|&o| skipped[o] > 300)
+                && [1, 2, 3, 6].iter().all(|&o| kept[o] > 300)
+                && kept[7] > 300,
             "skipped {skipped:?}, kept {kept:?}"
         );
     }

@@ -269,6 +269,14 @@ impl<L: Law> Superquadric<L> {
         Aabb::new(-h, h)
     }
 
+    /// Whether the solid is convex: a super-ellipsoid whose exponents are both at most 2
+    /// (Barr 1981: its sections |x|^(2/e) + |y|^(2/e) ≤ 1 are convex for e ≤ 2, in both
+    /// the east–west and the north–south profile), so a ray leaving it outwards never
+    /// meets it again (`Scene::never_returns`).
+    pub fn is_convex(&self) -> bool {
+        matches!(self.kind, SuperKind::Ellipsoid) && self.e1 <= 2.0 && self.e2 <= 2.0
+    }
+
     /// Whether the surface encloses a volume (the ellipsoid and toroid do).
     pub fn is_closed(&self) -> bool {
         !matches!(self.kind, SuperKind::Hyperboloid { .. })
