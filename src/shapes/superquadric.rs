@@ -177,6 +177,17 @@ impl<L: Law> Field for Equation<L> {
     }
 }
 
+impl Superquadric<Power> {
+    /// Whether the solid is convex: a super-ellipsoid whose exponents are both at most 2
+    /// (Barr 1981: its sections |x|^(2/e) + |y|^(2/e) ≤ 1 are convex for e ≤ 2, in both
+    /// the east–west and the north–south profile), so a ray leaving it outwards never
+    /// meets it again (`Scene::never_returns`). Barr's power law only: the ratioquadrics'
+    /// pseudo-power is not claimed.
+    pub fn is_convex(&self) -> bool {
+        matches!(self.kind, SuperKind::Ellipsoid) && self.e1 <= 2.0 && self.e2 <= 2.0
+    }
+}
+
 impl<L: Law> Superquadric<L> {
     /// A super-ellipsoid with semi-axes `radii`.
     pub fn ellipsoid(radii: Vec3, e1: f64, e2: f64) -> Self {
@@ -267,14 +278,6 @@ impl<L: Law> Superquadric<L> {
         };
         let h = Vec3::new(self.radii.x * xy, self.radii.y * xy, z);
         Aabb::new(-h, h)
-    }
-
-    /// Whether the solid is convex: a super-ellipsoid whose exponents are both at most 2
-    /// (Barr 1981: its sections |x|^(2/e) + |y|^(2/e) ≤ 1 are convex for e ≤ 2, in both
-    /// the east–west and the north–south profile), so a ray leaving it outwards never
-    /// meets it again (`Scene::never_returns`).
-    pub fn is_convex(&self) -> bool {
-        matches!(self.kind, SuperKind::Ellipsoid) && self.e1 <= 2.0 && self.e2 <= 2.0
     }
 
     /// Whether the surface encloses a volume (the ellipsoid and toroid do).
