@@ -431,8 +431,8 @@ impl<const L: usize> SampledWavelengths<L> {
             let f = self.frac[i];
             self.imp[i] = super::row_bound(rows, k[i], f) * self.weight[i];
             if CMF {
-                // From the row itself: `row_cmf` reads the stored knot back and clamps it
-                // again, which made a loop of draws about a tenth slower.
+                // From the row itself: `row_cmf` would read the stored knot back, which
+                // (with the clamp it then had) made a loop of draws about a tenth slower.
                 cmf[i] = super::row_cmf_at(rows, k[i], f);
             }
         }

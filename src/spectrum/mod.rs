@@ -311,10 +311,12 @@ impl<const L: usize> SampledWavelengths<L> {
 pub type LaneCmf = [f64; 4];
 
 /// [`LaneCmf`] at the knot and fraction of a lane: the 1 nm rows `knot` and `knot + 1`
-/// interpolated linearly (the knot clamped to the table, as every lookup does).
+/// interpolated linearly. A lane's knot is in range by its field's invariant, so it is
+/// not clamped again (as `SampledWavelengths::dense_lane` does not).
 #[inline(always)]
 pub(crate) fn row_cmf(rows: &[LaneRow; DENSE_ROWS], knot: u16, frac: f64) -> LaneCmf {
-    row_cmf_at(rows, (knot as usize).min(DENSE_ROWS - 2), frac)
+    debug_assert!(knot as usize <= DENSE_ROWS - 2);
+    row_cmf_at(rows, knot as usize, frac)
 }
 
 /// `row_cmf` at a row `k ≤ DENSE_ROWS − 2` already in range; its fourth value is
