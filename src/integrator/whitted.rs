@@ -234,6 +234,29 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         }
     }
 
+    /// `interface` for a material that refracts (`transparent`), else placeholders: unit
+    /// indices, the media stack unchanged, not dispersive. A mirror reads no index, so
+    /// none is looked up (the one-ray shade and the split bundles; the packets ask
+    /// `interface_uniform` for transparent lanes only). The test stays at the call, not
+    /// inside `interface`: there it cost every transparent crossing, the shadow feelers'
+    /// too, one more test (the dispersed glass 518.0 M instructions against 517.1 M).
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn interface_if<const L: usize>(
+        &self,
+        transparent: bool,
+        si: &SurfaceInteraction,
+        m: &Material,
+        media: MediumStack,
+        wl: &SampledWavelengths<L>,
+    ) -> (SampledSpectrum<L>, SampledSpectrum<L>, MediumStack, bool) {
+        if transparent {
+            self.interface(si, m, media, wl)
+        } else {
+            (SampledSpectrum::splat(1.0), SampledSpectrum::splat(1.0), media, false)
+        }
+    }
+
     /// The Whitted recursion for one ray; object `skip` (`u32::MAX`: none) is one the ray
     /// cannot meet (`Scene::never_returns`), and is not tested.
     #[allow(clippy::too_many_arguments)]
@@ -595,14 +618,9 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
             return l;
         }
 
-        // Indices on both sides, per lane (a mirror needs neither: the placeholders are
-        // read only where the material is transparent).
+        // Indices on both sides, per lane (a mirror needs neither: `interface_if`).
         let cos_i = (-d.dot(n)).clamp(0.0, 1.0);
-        let (n1, n2, media_t, dispersive) = if transparent {
-            self.interface(si, m, media, wl)
-        } else {
-            (SampledSpectrum::splat(1.0), SampledSpectrum::splat(1.0), media, false)
-        };
+        let (n1, n2, media_t, dispersive) = self.interface_if(transparent, si, m, media, wl);
         let rs = m.reflect.sample(wl);
         let rt = if transparent { m.transmit.sample(wl) } else { SampledSpectrum::zero() };
 

@@ -256,12 +256,8 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         if !m.is_reflective() && !transparent {
             return l;
         }
-        // A mirror needs no indices: the placeholders are read only where it is transparent.
-        let (n1, n2, media_t, _) = if transparent {
-            self.interface(s0, m, media, wl)
-        } else {
-            (SampledSpectrum::splat(1.0), SampledSpectrum::splat(1.0), media, false)
-        };
+        // A mirror needs no indices (`interface_if`).
+        let (n1, n2, media_t, _) = self.interface_if(transparent, s0, m, media, wl);
         let rs = m.reflect.sample(wl);
         let rt = if transparent { m.transmit.sample(wl) } else { SampledSpectrum::zero() };
         let share = wl.share(1);
