@@ -17,8 +17,8 @@
 //! `prim_order()`.
 //!
 //! Traversal tests a node's eight child boxes at once (the lane loops compile to SSE
-//! on x86_64), visits the hit children nearest first, and stacks the others with their
-//! entry distance; the nearest-hit walk drops a stacked child whose entry lies beyond the
+//! on x86_64), visits the hit children nearest first (the scene's any-hit walk in lane
+//! order), and stacks the others with their entry distance; the nearest-hit walk drops a stacked child whose entry lies beyond the
 //! nearest hit found meanwhile, and the any-hit walk stops at the first hit. Node boxes are
 //! padded by `fp::BVH_BOX_PAD_REL`, and the f32 slab test rounds the ray origin to the safe
 //! side and scales its entry and exit by `fp::SLAB_F32_ENTRY_SCALE` and
@@ -497,7 +497,7 @@ impl Bvh {
             false
         };
         leaf(0, &self.unbounded, &mut t_max);
-        self.walk(ray, &mut t_max, |_, _| {}, leaf);
+        self.walk::<true>(ray, &mut t_max, |_, _| {}, leaf);
         best
     }
 
@@ -512,7 +512,7 @@ impl Bvh {
             return true;
         }
         let mut t_max = t_max;
-        self.walk(ray, &mut t_max, |_, _| {}, |_, prims, t| prims.iter().any(|&p| test(p, *t)))
+        self.walk::<false>(ray, &mut t_max, |_, _| {}, |_, prims, t| prims.iter().any(|&p| test(p, *t)))
     }
 
     /// The primitives of the tree in leaf order: a leaf holds a contiguous run of it, so
@@ -550,7 +550,7 @@ impl Bvh {
         debug_assert!(self.unbounded.is_empty());
         let mut best: Option<(usize, Hit)> = None;
         let mut t_max = t_max;
-        self.walk_with::<false>(ray, &mut t_max, fetch, |start, prims, t_max| {
+        self.walk_with::<false, true>(ray, &mut t_max, fetch, |start, prims, t_max| {
             for s in start..start + prims.len() {
                 if let Some(h) = test(s, *t_max) {
                     debug_assert!(h.t < *t_max);
@@ -587,7 +587,7 @@ impl Bvh {
     {
         debug_assert!(self.unbounded.is_empty());
         let mut t_max = t_max;
-        self.walk_with::<false>(ray, &mut t_max, fetch, |start, prims, t| {
+        self.walk_with::<false, true>(ray, &mut t_max, fetch, |start, prims, t| {
             (start..start + prims.len()).any(|s| test(s, *t))
         })
     }
@@ -609,7 +609,11 @@ impl Bvh {
     /// child boxes together so a missed child is never fetched. It descends into the
     /// nearest child the ray enters and stacks the others, farthest first, with their entry
     /// distances; a stacked child is dropped when popped beyond the nearest hit found
-    /// meanwhile (the near child first also finds a shadow feeler's occluder sooner).
+    /// meanwhile. Unless `ORDERED`, it takes the children in lane order instead, unsorted:
+    /// the scene's any-hit walk (`traverse_any`), whose answer no order changes and which
+    /// most shadow feelers finish without a hit, having visited every child they enter
+    /// whatever the order (the sphereflake at 320×240, RGB: 654.1 M instructions against
+    /// 661.4 M sorted; the meshes' walks keep the order).
     /// `leaf(slot, prims, t_max)` tests a leaf's primitives
     /// (`prims = prim_order()[slot..slot + prims.len()]`), may lower `t_max`, and returns
     /// `true` to stop the walk (which then returns `true`).
@@ -622,7 +626,7 @@ impl Bvh {
     /// 8–13 % slower (with 11 % fewer instructions), so the meshes' walks
     /// (`*_slots_fetching`) keep the 128-bit test.
     #[inline(always)]
-    fn walk(
+    fn walk<const ORDERED: bool>(
         &self,
         ray: &Ray,
         t_max: &mut f64,
@@ -637,9 +641,9 @@ impl Bvh {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx") {
             // SAFETY: the CPU has AVX, just checked.
-            return unsafe { self.walk_avx(ray, t_max, fetch, leaf) };
+            return unsafe { self.walk_avx::<ORDERED>(ray, t_max, fetch, leaf) };
         }
-        self.walk_with::<false>(ray, t_max, fetch, leaf)
+        self.walk_with::<false, ORDERED>(ray, t_max, fetch, leaf)
     }
 
     /// `walk_with::<true>` compiled for AVX (the leaf tests the walk inlines too).
@@ -648,20 +652,20 @@ impl Bvh {
     /// The CPU must have AVX.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
-    unsafe fn walk_avx(
+    unsafe fn walk_avx<const ORDERED: bool>(
         &self,
         ray: &Ray,
         t_max: &mut f64,
         fetch: impl Fn(usize, usize),
         leaf: impl FnMut(usize, &[u32], &mut f64) -> bool,
     ) -> bool {
-        self.walk_with::<true>(ray, t_max, fetch, leaf)
+        self.walk_with::<true, ORDERED>(ray, t_max, fetch, leaf)
     }
 
     /// The walk, testing nodes with `SlabRay::enter8` when `WIDE` (only inside `walk_avx`)
     /// and `SlabRay::enter` otherwise.
     #[inline(always)]
-    fn walk_with<const WIDE: bool>(
+    fn walk_with<const WIDE: bool, const ORDERED: bool>(
         &self,
         ray: &Ray,
         t_max: &mut f64,
@@ -694,6 +698,17 @@ impl Bvh {
                 if mask != 0 {
                     if mask & (mask - 1) == 0 {
                         current = lane(mask.trailing_zeros() as usize);
+                        continue;
+                    }
+                    if !ORDERED {
+                        // Any order will do: the first child now, the others stacked.
+                        current = lane(mask.trailing_zeros() as usize);
+                        let mut m = mask & (mask - 1);
+                        while m != 0 {
+                            let l = m.trailing_zeros() as usize;
+                            m &= m - 1;
+                            self.push(&mut stack, &mut top, lane(l), &fetch);
+                        }
                         continue;
                     }
                     let rest = mask & (mask - 1);
