@@ -295,12 +295,6 @@ impl<const L: usize> SampledWavelengths<L> {
     pub(crate) fn dense_lanes(&self, d: &[f64; DENSE_ROWS]) -> [f64; L] {
         std::array::from_fn(|i| self.dense_lane(d, i))
     }
-
-    /// The row `knot` of lane `i` (at most `DENSE_ROWS − 2`).
-    #[inline]
-    pub fn knot(&self, i: usize) -> usize {
-        self.knot[i] as usize
-    }
 }
 
 /// What the film weighs a lane by: r̄, ḡ, b̄ (the sRGB primaries' colour-matching

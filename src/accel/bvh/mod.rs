@@ -18,8 +18,9 @@
 //!
 //! Traversal tests a node's eight child boxes at once (the lane loops compile to SSE
 //! on x86_64), visits the hit children nearest first (the scene's any-hit walk in lane
-//! order), and stacks the others with their entry distance; the nearest-hit walk drops a stacked child whose entry lies beyond the
-//! nearest hit found meanwhile, and the any-hit walk stops at the first hit. Node boxes are
+//! order), and stacks the others with their entry distance; the nearest-hit walk drops a
+//! stacked child whose entry lies beyond the nearest hit found meanwhile, and the any-hit
+//! walk stops at the first hit. Node boxes are
 //! padded by `fp::BVH_BOX_PAD_REL`, and the f32 slab test rounds the ray origin to the safe
 //! side and scales its entry and exit by `fp::SLAB_F32_ENTRY_SCALE` and
 //! `fp::SLAB_F32_EXIT_SCALE`, so a ray that touches a primitive's box is never culled by
