@@ -170,9 +170,10 @@ impl Shape {
         self.surface_with(ray, hit, true)
     }
 
-    /// `surface`, with texture coordinates only when `want_uv` (a sphere's cost two
-    /// inverse trigonometric functions that an untextured material does not need; without
-    /// them `uv` is `[0, 0]` for the shapes that skip them).
+    /// `surface`, with texture coordinates only when `want_uv` (a sphere's, a torus's, a
+    /// quadric's and a super- or ratioquadric's cost inverse trigonometric functions that an
+    /// untextured material does not need; without them `uv` is `[0, 0]` for the shapes
+    /// that skip them).
     #[inline]
     pub fn surface_with(&self, ray: &Ray, hit: &Hit, want_uv: bool) -> LocalSurface {
         match self {
@@ -185,10 +186,14 @@ impl Shape {
             Shape::Polyhedron(s) => s.surface(ray, hit),
             Shape::Mesh(s) => s.surface(ray, hit),
             Shape::MeshTriangle(s) => s.surface(ray, hit),
+            Shape::Torus(s) if !want_uv => s.surface_without_uv(ray, hit),
             Shape::Torus(s) => s.surface(ray, hit),
             Shape::Implicit(s) => s.surface(ray, hit),
+            Shape::Quadric(s) if !want_uv => s.surface_without_uv(ray, hit),
             Shape::Quadric(s) => s.surface(ray, hit),
+            Shape::Superquadric(s) if !want_uv => s.surface_without_uv(ray, hit),
             Shape::Superquadric(s) => s.surface(ray, hit),
+            Shape::Ratioquadric(s) if !want_uv => s.surface_without_uv(ray, hit),
             Shape::Ratioquadric(s) => s.surface(ray, hit),
         }
     }

@@ -198,11 +198,19 @@ impl Quadric {
     /// (angle around the y axis in [0, 1), y).
     #[inline]
     pub fn surface(&self, ray: &Ray, hit: &Hit) -> LocalSurface {
+        let mut s = self.surface_without_uv(ray, hit);
+        let p = s.p;
+        s.uv = [0.5 + p.z.atan2(p.x) / std::f64::consts::TAU, p.y];
+        s
+    }
+
+    /// `surface` without texture coordinates (`uv` = [0, 0]), for untextured materials.
+    #[inline]
+    pub fn surface_without_uv(&self, ray: &Ray, hit: &Hit) -> LocalSurface {
         let p = ray.at(hit.t);
         let n = self.gradient(p).normalize_or_zero();
         let n = if n == Vec3::ZERO { -ray.dir.normalize() } else { n };
-        let u = 0.5 + p.z.atan2(p.x) / std::f64::consts::TAU;
-        LocalSurface::flat(p, n, [u, p.y])
+        LocalSurface::flat(p, n, [0.0; 2])
     }
 
     /// Bounds: the clip box, tightened to the surface's own extent for ellipsoids and

@@ -249,6 +249,18 @@ impl<L: Law> Superquadric<L> {
     /// Surface record: normal from the analytic gradient, uv = (angle around z in [0, 1),
     /// height in [0, 1] across the bounds).
     pub fn surface(&self, ray: &Ray, hit: &Hit) -> LocalSurface {
+        let mut s = self.surface_without_uv(ray, hit);
+        let p = s.p;
+        let zmax = self.bounds().max.z;
+        let u = 0.5 + p.y.atan2(p.x) / std::f64::consts::TAU;
+        let v = (0.5 + 0.5 * p.z / zmax).clamp(0.0, 1.0);
+        s.uv = [u, v];
+        s
+    }
+
+    /// `surface` without texture coordinates (`uv` = [0, 0]), for untextured materials
+    /// (their `atan2` and the bounds' powers are not paid).
+    pub fn surface_without_uv(&self, ray: &Ray, hit: &Hit) -> LocalSurface {
         let p = ray.at(hit.t);
         let g = march::gradient(&self.equation(), p).g;
         // An infinite component (|x|^(p − 1), p < 1, overflowing just off a coordinate
@@ -256,10 +268,7 @@ impl<L: Law> Superquadric<L> {
         let g = if g.is_finite() { g } else { Vec3::select(g.abs().cmpeq(Vec3::INFINITY), g.signum(), Vec3::ZERO) };
         let n = g.normalize_or_zero();
         let n = if n == Vec3::ZERO { -ray.dir.normalize() } else { n };
-        let zmax = self.bounds().max.z;
-        let u = 0.5 + p.y.atan2(p.x) / std::f64::consts::TAU;
-        let v = (0.5 + 0.5 * p.z / zmax).clamp(0.0, 1.0);
-        LocalSurface::flat(p, n, [u, v])
+        LocalSurface::flat(p, n, [0.0; 2])
     }
 
     /// Bounds: where the surface reaches its extremes, from the inverse power law.

@@ -197,13 +197,21 @@ impl Torus {
     /// Surface at a hit.
     #[inline]
     pub fn surface(&self, ray: &Ray, hit: &Hit) -> LocalSurface {
-        let p = ray.at(hit.t);
-        let n = self.normal(p, ray.dir);
-        let tau = std::f64::consts::TAU;
+        let mut s = self.surface_without_uv(ray, hit);
+        let (p, tau) = (s.p, std::f64::consts::TAU);
         let rho = p.x.hypot(p.z);
         let u = (p.z.atan2(p.x) / tau).rem_euclid(1.0);
         let v = (p.y.atan2(rho - self.major) / tau).rem_euclid(1.0);
-        LocalSurface::flat(p, n, [u, v])
+        s.uv = [u, v];
+        s
+    }
+
+    /// `surface` without texture coordinates (`uv` = [0, 0]): an untextured material
+    /// needs none, and their two `atan2` are a tenth of the record.
+    #[inline]
+    pub fn surface_without_uv(&self, ray: &Ray, hit: &Hit) -> LocalSurface {
+        let p = ray.at(hit.t);
+        LocalSurface::flat(p, self.normal(p, ray.dir), [0.0; 2])
     }
 
     /// Bounds: |x|, |z| ≤ R + r, |y| ≤ r.
