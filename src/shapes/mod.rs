@@ -257,8 +257,11 @@ pub(crate) mod testing {
     }
 
     /// Seeded rays from a shell around the bounds towards points inside them; every hit
-    /// must lie in the bounds with a unit normal, and a ray leaving the hit point along
-    /// the reflected direction must not hit the same point again.
+    /// must lie in the bounds with a unit normal, its record without texture coordinates
+    /// (`surface_with(…, false)`, an untextured material's) must be the full record's
+    /// point, normals and error bound, bit for bit, with uv either the same or [0, 0],
+    /// and a ray leaving the hit point along the reflected direction must not hit the
+    /// same point again.
     pub fn random_rays_stay_in_bounds(shape: &Shape, seed: u64, n: usize) -> usize {
         let b = shape.bounds();
         let c = b.center();
@@ -273,6 +276,12 @@ pub(crate) mod testing {
                 hits += 1;
                 let s = shape.surface(&ray, &h);
                 assert!(b.contains(s.p, 1e-9 * r), "hit {:?} outside {:?}", s.p, b);
+                let bare = shape.surface_with(&ray, &h, false);
+                let bits = |s: &LocalSurface| {
+                    ([s.p, s.n, s.shading_n].map(|v| v.to_array().map(f64::to_bits)), s.p_err.to_bits())
+                };
+                assert_eq!(bits(&bare), bits(&s), "{shape:?}: the record without uv differs");
+                assert!(bare.uv == s.uv || bare.uv == [0.0; 2], "{shape:?}: uv {:?} against {:?}", bare.uv, s.uv);
                 assert!((s.n.length() - 1.0).abs() < 1e-9);
                 let refl = ray.dir - 2.0 * ray.dir.dot(s.n) * s.n;
                 let o2 = fp::offset_origin(s.p, s.n, refl);
