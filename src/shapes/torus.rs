@@ -206,8 +206,8 @@ impl Torus {
         s
     }
 
-    /// `surface` without texture coordinates (`uv` = [0, 0]): an untextured material
-    /// needs none, and their two `atan2` are a tenth of the record.
+    /// `surface` without texture coordinates (`uv` = [0, 0]), for untextured materials
+    /// (their two `atan2` and the `hypot` are not paid).
     #[inline]
     pub fn surface_without_uv(&self, ray: &Ray, hit: &Hit) -> LocalSurface {
         let p = ray.at(hit.t);
