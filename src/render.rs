@@ -515,19 +515,30 @@ mod tests {
     /// quadrics, a mesh), with the scene's own queries, in RGB and in spectral mode, at 1,
     /// 2, 3 and 16 samples per pixel (packets across pixels, partial packets, two packets
     /// a pixel), with 5 stratified, 4 hero and 8 wavelengths, on one and two threads; and
-    /// the packets are used for them.
+    /// the packets are used for them. Scene A's glass also with Schlick's Fresnel term and
+    /// with none.
     #[test]
     fn pixel_packets_render_the_same_bits_as_single_rays() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        for (file, spp, mode, n, hero) in [
-            ("scenes/peers/scene_a.toml", 16, RenderMode::Rgb, 3, false),
-            ("scenes/peers/scene_a.toml", 3, RenderMode::Spectral, 5, false),
-            ("scenes/whitted1980.toml", 1, RenderMode::Rgb, 3, false),
-            ("scenes/whitted1980.toml", 3, RenderMode::Spectral, 4, true),
-            ("scenes/sphereflake.toml", 1, RenderMode::Rgb, 3, false),
-            ("scenes/peers/primitives.toml", 2, RenderMode::Spectral, 8, false),
+        for (file, spp, mode, n, hero, fresnel) in [
+            ("scenes/peers/scene_a.toml", 16, RenderMode::Rgb, 3, false, "exact"),
+            ("scenes/peers/scene_a.toml", 3, RenderMode::Spectral, 5, false, "exact"),
+            ("scenes/peers/scene_a.toml", 2, RenderMode::Rgb, 3, false, "schlick"),
+            ("scenes/peers/scene_a.toml", 2, RenderMode::Spectral, 8, false, "none"),
+            ("scenes/whitted1980.toml", 1, RenderMode::Rgb, 3, false, ""),
+            ("scenes/whitted1980.toml", 3, RenderMode::Spectral, 4, true, ""),
+            ("scenes/sphereflake.toml", 1, RenderMode::Rgb, 3, false, ""),
+            ("scenes/peers/primitives.toml", 2, RenderMode::Spectral, 8, false, ""),
         ] {
-            let mut sc = crate::loader::load(&dir.join(file)).unwrap();
+            let path = dir.join(file);
+            let text = std::fs::read_to_string(&path).unwrap();
+            let text = if fresnel.is_empty() {
+                text
+            } else {
+                assert!(text.contains("fresnel = \"exact\""), "{file}");
+                text.replace("fresnel = \"exact\"", &format!("fresnel = \"{fresnel}\""))
+            };
+            let mut sc = crate::loader::load_str(&text, file, path.parent().unwrap()).unwrap();
             (sc.settings.width, sc.settings.height, sc.settings.spp, sc.settings.mode) = (45, 29, spp, mode);
             sc.settings.wavelengths = n;
             if hero {
@@ -539,7 +550,7 @@ mod tests {
                 let opts = |single_rays| RenderOptions { threads: Some(threads), progress: false, single_rays };
                 let (a, b) = (render(&sc, &opts(false)), render(&sc, &opts(true)));
                 let bits = |o: &RenderOutput| o.image.pixels.iter().map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
-                assert_eq!(bits(&a), bits(&b), "{file} {mode:?} {spp} spp, {threads} threads");
+                assert_eq!(bits(&a), bits(&b), "{file} {fresnel} {mode:?} {spp} spp, {threads} threads");
                 let rays = |s: &Stats| (s.primary, s.shadow, s.reflected, s.refracted);
                 assert_eq!(rays(&a.stats), rays(&b.stats), "{file}");
                 assert!(a.stats.reflected > 0, "{file}: secondary rays traced");

@@ -183,33 +183,6 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
         (SampledSpectrum(n), true)
     }
 
-    /// `interface` where no index is dispersive (the packets' case, `Packets::new`): both
-    /// sides as one value each, the value every lane of `interface`'s n1 and n2 holds, and
-    /// the media stack beyond. The packets read lane 0 only, so the spectra are not built:
-    /// through `interface` with the packet's lane 0 instead, whitted1980 (160×120) took
-    /// 249.8 M instructions against 247.3 M in RGB mode and 320.5 M against 318.3 M in
-    /// spectral mode.
-    #[inline]
-    pub(super) fn interface_uniform(
-        &self,
-        si: &SurfaceInteraction,
-        m: &Material,
-        media: MediumStack,
-    ) -> (f64, f64, MediumStack) {
-        debug_assert!(!m.ior.is_dispersive());
-        let n_of = |stack: &MediumStack| match stack.top() {
-            None => 1.0,
-            Some(o) => self.material_of(o).ior.n(LAMBDA_D_NM),
-        };
-        let nm = m.ior.n(LAMBDA_D_NM);
-        if si.entering {
-            (n_of(&media), nm, media.entered(si.object))
-        } else {
-            let inner = media.left(si.object);
-            (nm, n_of(&inner), inner)
-        }
-    }
-
     /// The indices on the near (n1) and far (n2) side of the interface at `si`, per lane,
     /// the media stack on its far side (entering pushes the object, leaving removes it),
     /// and whether either side is dispersive (if not, every lane of n1 and of n2 holds the
@@ -237,7 +210,7 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
     /// `interface` for a material that refracts (`transparent`), else placeholders: unit
     /// indices, the media stack unchanged, not dispersive. A mirror reads no index, so
     /// none is looked up (the one-ray shade and the split bundles; the packets ask
-    /// `interface_uniform` for transparent lanes only). The test stays at the call, not
+    /// `Packets::interface` for transparent lanes only). The test stays at the call, not
     /// inside `interface`: there it cost every transparent crossing, the shadow feelers'
     /// too, one more test (the dispersed glass 518.0 M instructions against 517.1 M).
     #[inline(always)]

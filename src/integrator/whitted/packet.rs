@@ -30,7 +30,7 @@ use crate::integrator::ray_tree::{NodeId, RayKind, RayTreeSink};
 use crate::math::fp::{PARALLEL_EPS, SPHERE_REJECT_REL, T_HIT_MIN};
 use crate::math::transform::Transform;
 use crate::math::{fp, Ray, Vec3};
-use crate::optics::snell;
+use crate::optics::fresnel::FresnelMode;
 use crate::scene::light::{Falloff, Light};
 use crate::scene::{Leaving, Scene, SceneHit, SurfaceInteraction};
 use crate::shapes::boxes::AaBox;
@@ -89,6 +89,56 @@ pub struct Packets {
     isa: Isa,
     /// No kernels: the scene's one-ray queries answer every lane.
     scalar: bool,
+    /// Per material, what the shading decides from it alone (`MatInfo`).
+    mats: Vec<MatInfo>,
+    /// Per object, what the feelers and the interfaces read of it (`ObjInfo`).
+    objs: Vec<ObjInfo>,
+}
+
+/// What the packets' shading decides from a material alone, found once per render
+/// instead of at every hit of every lane: the same tests on the same spectra
+/// (`Spectrum::is_zero` and the rest), whose answers do not change during a render.
+#[derive(Clone, Copy, Debug)]
+struct MatInfo {
+    /// Lit by a Phong term: a diffuse or a specular colour.
+    phong: bool,
+    /// A specular colour.
+    spec: bool,
+    /// The shininess as a whole exponent (`fp::whole_up_to`), else `powf`.
+    whole: Option<u32>,
+    /// Neither an ambient coefficient nor an emission: `Whitted::unlit` is zero.
+    dark: bool,
+    /// Reflected or refracted rays (`Material::is_reflective`, `is_transparent`).
+    branches: bool,
+    transparent: bool,
+}
+
+/// What the packets read of an object.
+#[derive(Clone, Copy, Debug)]
+struct ObjInfo {
+    /// Its rule of `Scene::never_returns`.
+    leaving: Leaving,
+    /// Its material's index at the d line (`Whitted::ior_of`'s value: no index of a
+    /// packet scene is dispersive).
+    n_d: f64,
+    /// Its material, and whether that is textured (`surface_with`'s `want_uv`).
+    material: u32,
+    textured: bool,
+    /// Its kernel (an index into `Packets::kernels`), or `u32::MAX`.
+    kernel: u32,
+}
+
+impl MatInfo {
+    fn of(m: &crate::material::Material) -> Self {
+        MatInfo {
+            phong: !m.diffuse.is_zero() || !m.specular.is_zero(),
+            spec: !m.specular.is_zero(),
+            whole: fp::whole_up_to(m.shininess, 4096),
+            dark: m.ambient.is_zero() && m.emission.is_zero(),
+            branches: m.is_reflective() || m.is_transparent(),
+            transparent: m.is_transparent(),
+        }
+    }
 }
 
 /// K rays, coordinates by lane (structure of arrays).
@@ -200,8 +250,27 @@ impl Packets {
         // rays; where shadows pass through transparent objects its feelers take the
         // one-ray shadow walk anyway, and the packet does not pay (the peers' undispersed
         // glass: 1.025 times the time in spectral mode).
-        let scalar =
-            (!scene.transparent_shadows()).then(|| Packets { kernels: Vec::new(), isa: Isa::detect(), scalar: true });
+        let mats: Vec<MatInfo> = scene.materials.iter().map(MatInfo::of).collect();
+        let mut objs: Vec<ObjInfo> = (0..scene.objects.len())
+            .map(|i| {
+                let material = scene.objects[i].material;
+                let m = &scene.materials[material as usize];
+                ObjInfo {
+                    leaving: scene.leaving(i as u32),
+                    n_d: m.ior.n(crate::optics::ior::LAMBDA_D_NM),
+                    material,
+                    textured: m.diffuse.is_textured(),
+                    kernel: u32::MAX,
+                }
+            })
+            .collect();
+        let scalar = (!scene.transparent_shadows()).then(|| Packets {
+            kernels: Vec::new(),
+            isa: Isa::detect(),
+            scalar: true,
+            mats: mats.clone(),
+            objs: objs.clone(),
+        });
         if !scene.bvh.is_flat() {
             return scalar;
         }
@@ -224,9 +293,10 @@ impl Packets {
                 },
                 _ => return scalar,
             };
+            objs[i as usize].kernel = kernels.len() as u32;
             kernels.push((i, k));
         }
-        Some(Packets { kernels, isa: Isa::detect(), scalar: false })
+        Some(Packets { kernels, isa: Isa::detect(), scalar: false, mats, objs })
     }
 
     /// How a render with `packets` traces its samples, for `--stats`.
@@ -242,6 +312,43 @@ impl Packets {
                 Isa::Base => "pixel packets of 8, kernels",
             },
         }
+    }
+
+    /// `Whitted::interface` where no index is dispersive (`Packets::new`), from the
+    /// per-object indices: the one value every lane of n1 and of n2 holds, and the media
+    /// stack beyond the surface of `object` (met from outside if `entering`), for a ray in
+    /// `media`. Through `interface` with the packet's lane 0 instead, whitted1980
+    /// (160×120) took 249.8 M instructions against 247.3 M in RGB mode and 320.5 M against
+    /// 318.3 M in spectral mode.
+    #[inline]
+    fn interface(&self, object: u32, entering: bool, media: MediumStack) -> (f64, f64, MediumStack) {
+        let n_of = |stack: &MediumStack| match stack.top() {
+            None => 1.0,
+            Some(o) => self.objs[o as usize].n_d,
+        };
+        let nm = self.objs[object as usize].n_d;
+        if entering {
+            (n_of(&media), nm, media.entered(object))
+        } else {
+            let inner = media.left(object);
+            (nm, n_of(&inner), inner)
+        }
+    }
+
+    /// The surface records of the lanes of `mask`, which all hit object `obj`, written to
+    /// `geo` by `surfaces_isa` if its kernel covers the object (an untextured sphere, a
+    /// plane, a box); false, and nothing written, if not.
+    #[inline]
+    fn surfaces(&self, obj: u32, rays: &[Ray; K], mask: Mask, hits: &[Option<SceneHit>; K], geo: &mut Geo) -> bool {
+        let o = &self.objs[obj as usize];
+        let Some((_, k)) = self.kernels.get(o.kernel as usize) else {
+            return false;
+        };
+        if o.textured && matches!(k, Kernel::Sphere { .. }) {
+            return false;
+        }
+        surfaces_isa(self.isa, k, (obj, o.material), rays, mask, hits, geo);
+        true
     }
 
     /// `nearest_isa` with the kernels of the scene.
@@ -518,6 +625,332 @@ fn aabox(
     (hit, out, face)
 }
 
+/// Per lane of `mask`, into `geo`, the surface record `Scene::surface_into` writes for
+/// the hit `hits[i]` of ray `rays[i]` on object `obj` (kernel `k`, material `material`),
+/// the same operations in the same order: `Ray::at`, glam's `normalize` (the vector times
+/// 1/‖v‖), `transform_point3` and `mul_vec3` (((x·X + y·Y) + z·Z) + T), and the shapes'
+/// `surface` (the sphere's without texture coordinates: `surfaces_cover` keeps textured
+/// spheres out).
+#[inline(always)]
+fn surfaces_lanes(
+    k: &Kernel,
+    (obj, material): (u32, u32),
+    rays: &[Ray; K],
+    mask: Mask,
+    hits: &[Option<SceneHit>; K],
+    geo: &mut Geo,
+) {
+    let s = Soa::new(rays, mask);
+    let fill = mask.trailing_zeros() as usize % K;
+    let mut t = [0.0; K];
+    let mut prim = [0u32; K];
+    for i in 0..K {
+        let h = if mask & (1 << i) != 0 { &hits[i] } else { &hits[fill] };
+        (t[i], prim[i]) = h.as_ref().map_or((0.0, 0), |h| (h.hit.t, h.hit.prim));
+    }
+    let mut p = [[0.0; K]; 3];
+    let mut n = [[0.0; K]; 3];
+    let mut uv = [[0.0; K]; 2];
+    match k {
+        Kernel::Sphere { c, r } => {
+            for i in 0..K {
+                let (px, py, pz) =
+                    (s.o[0][i] + s.d[0][i] * t[i], s.o[1][i] + s.d[1][i] * t[i], s.o[2][i] + s.d[2][i] * t[i]);
+                let (qx, qy, qz) = ((px - c[0]) / r, (py - c[1]) / r, (pz - c[2]) / r);
+                let inv = 1.0 / (qx * qx + qy * qy + qz * qz).sqrt();
+                (p[0][i], p[1][i], p[2][i]) = (px, py, pz);
+                (n[0][i], n[1][i], n[2][i]) = (qx * inv, qy * inv, qz * inv);
+            }
+        }
+        Kernel::Plane { n: pn, .. } => {
+            // `Plane::surface`: u = x and v = z on the y-up floor, else along its frame.
+            let y_up = Vec3::from_array(*pn) == Vec3::Y;
+            let f = crate::math::Frame::from_normal(Vec3::from_array(*pn));
+            let (fs, ft) = (f.s.to_array(), f.t.to_array());
+            for i in 0..K {
+                let (px, py, pz) =
+                    (s.o[0][i] + s.d[0][i] * t[i], s.o[1][i] + s.d[1][i] * t[i], s.o[2][i] + s.d[2][i] * t[i]);
+                (p[0][i], p[1][i], p[2][i]) = (px, py, pz);
+                (n[0][i], n[1][i], n[2][i]) = (pn[0], pn[1], pn[2]);
+                if y_up {
+                    (uv[0][i], uv[1][i]) = (px, pz);
+                } else {
+                    uv[0][i] = px * fs[0] + py * fs[1] + pz * fs[2];
+                    uv[1][i] = px * ft[0] + py * ft[1] + pz * ft[2];
+                }
+            }
+        }
+        Kernel::Box { b, to_object, .. } => {
+            let local = match to_object {
+                Some(m) => to_object_space(m, &s),
+                None => s,
+            };
+            let (lo, hi) = (b.min.to_array(), b.max.to_array());
+            let mut nl = [[0.0; K]; 3];
+            let mut pl = [[0.0; K]; 3];
+            for i in 0..K {
+                // `AaBox::surface`: the face's axis and side, the point snapped to its plane.
+                let axis = ((prim[i] / 2) as usize).min(2);
+                let sign = if prim[i] % 2 == 1 { 1.0 } else { -1.0 };
+                let mut q = [0.0; 3];
+                for a in 0..3 {
+                    q[a] = local.o[a][i] + local.d[a][i] * t[i];
+                    let on = axis == a;
+                    nl[a][i] = if on { sign } else { 0.0 };
+                    let face = if sign > 0.0 { hi[a] } else { lo[a] };
+                    q[a] = if on { face } else { q[a] };
+                    pl[a][i] = q[a];
+                }
+                let (ua, va) = ((axis + 1) % 3, (axis + 2) % 3);
+                uv[0][i] = (q[ua] - lo[ua]) / (hi[ua] - lo[ua]);
+                uv[1][i] = (q[va] - lo[va]) / (hi[va] - lo[va]);
+            }
+            match to_object {
+                None => (p, n) = (pl, nl),
+                Some(m) => {
+                    let w = m.to_world.matrix3;
+                    let (wx, wy, wz) = (w.x_axis.to_array(), w.y_axis.to_array(), w.z_axis.to_array());
+                    let tr = m.to_world.translation.to_array();
+                    let nm = m.normal;
+                    let (mx, my, mz) = (nm.x_axis.to_array(), nm.y_axis.to_array(), nm.z_axis.to_array());
+                    for i in 0..K {
+                        let (x, y, z) = (pl[0][i], pl[1][i], pl[2][i]);
+                        let (a, bb, c) = (nl[0][i], nl[1][i], nl[2][i]);
+                        let mut v = [0.0; 3];
+                        for ax in 0..3 {
+                            p[ax][i] = wx[ax] * x + wy[ax] * y + wz[ax] * z + tr[ax];
+                            v[ax] = mx[ax] * a + my[ax] * bb + mz[ax] * c;
+                        }
+                        let inv = 1.0 / (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                        for ax in 0..3 {
+                            n[ax][i] = v[ax] * inv;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let mut entering: Mask = 0;
+    for i in 0..K {
+        let on = mask & (1 << i) != 0;
+        let pick = |new: f64, old: f64| if on { new } else { old };
+        geo.t[i] = pick(t[i], geo.t[i]);
+        geo.p_err[i] = pick(0.0, geo.p_err[i]);
+        for a in 0..3 {
+            geo.p[a][i] = pick(p[a][i], geo.p[a][i]);
+            geo.n[a][i] = pick(n[a][i], geo.n[a][i]);
+            geo.ns[a][i] = pick(n[a][i], geo.ns[a][i]);
+        }
+        for a in 0..2 {
+            geo.uv[a][i] = pick(uv[a][i], geo.uv[a][i]);
+        }
+        geo.object[i] = if on { obj } else { geo.object[i] };
+        geo.material[i] = if on { material } else { geo.material[i] };
+        let e = s.d[0][i] * n[0][i] + s.d[1][i] * n[1][i] + s.d[2][i] * n[2][i] < 0.0;
+        entering |= Mask::from(e) << i;
+    }
+    geo.entering = (geo.entering & !mask) | (entering & mask);
+}
+
+isa_dispatch! {
+    /// `surfaces_lanes` in the machine's version.
+    fn surfaces_isa(k: &Kernel, id: (u32, u32), rays: &[Ray; K], mask: Mask, hits: &[Option<SceneHit>; K], geo: &mut Geo) = surfaces_lanes;
+}
+
+/// The surface records of a level's hits by lane (structure of arrays): per lane what
+/// `Scene::surface_into` writes, read eight lanes at a time by the lane kernels below.
+#[derive(Clone, Copy)]
+struct Geo {
+    t: [f64; K],
+    p: [[f64; K]; 3],
+    p_err: [f64; K],
+    /// The outward geometric and shading normals.
+    n: [[f64; K]; 3],
+    ns: [[f64; K]; 3],
+    uv: [[f64; K]; 2],
+    object: [u32; K],
+    material: [u32; K],
+    /// Lanes whose ray arrives from outside (d·n < 0).
+    entering: Mask,
+}
+
+impl Geo {
+    fn zero() -> Self {
+        let z3 = [[0.0; K]; 3];
+        Geo {
+            t: [0.0; K],
+            p: z3,
+            p_err: [0.0; K],
+            n: z3,
+            ns: z3,
+            uv: [[0.0; K]; 2],
+            object: [u32::MAX; K],
+            material: [0; K],
+            entering: 0,
+        }
+    }
+
+    /// Lane `i` set to the record `si`.
+    #[inline]
+    fn set(&mut self, i: usize, si: &SurfaceInteraction) {
+        let (p, n, ns) = (si.p.to_array(), si.n.to_array(), si.shading_n.to_array());
+        for a in 0..3 {
+            (self.p[a][i], self.n[a][i], self.ns[a][i]) = (p[a], n[a], ns[a]);
+        }
+        (self.t[i], self.p_err[i], self.uv[0][i], self.uv[1][i]) = (si.t, si.p_err, si.uv[0], si.uv[1]);
+        (self.object[i], self.material[i]) = (si.object, si.material);
+        self.entering = (self.entering & !(1 << i)) | (Mask::from(si.entering) << i);
+    }
+
+    /// The record of lane `i`.
+    #[inline]
+    fn get(&self, i: usize) -> SurfaceInteraction {
+        let v = |a: &[[f64; K]; 3]| Vec3::new(a[0][i], a[1][i], a[2][i]);
+        SurfaceInteraction {
+            t: self.t[i],
+            p: v(&self.p),
+            n: v(&self.n),
+            shading_n: v(&self.ns),
+            uv: [self.uv[0][i], self.uv[1][i]],
+            object: self.object[i],
+            material: self.material[i],
+            entering: self.entering & (1 << i) != 0,
+            p_err: self.p_err[i],
+        }
+    }
+}
+
+/// The start of `Whitted::shade` for every lane: the normals on the ray's side (the
+/// outward ones negated where the ray arrives from inside), the unit direction (glam's
+/// `normalize`) and the direction to the viewer, into `lit` with the points and outward
+/// normals the feelers read, and the unit directions into `dv`.
+#[inline(always)]
+fn prepare_lanes(rays: &[Ray; K], geo: &Geo, lit: &mut Lit, dv: &mut [[f64; K]; 3]) {
+    let mut d = [[0.0; K]; 3];
+    for (i, r) in rays.iter().enumerate() {
+        let a = r.dir.to_array();
+        (d[0][i], d[1][i], d[2][i]) = (a[0], a[1], a[2]);
+    }
+    for i in 0..K {
+        let inv = 1.0 / (d[0][i] * d[0][i] + d[1][i] * d[1][i] + d[2][i] * d[2][i]).sqrt();
+        let e = geo.entering & (1 << i) != 0;
+        for a in 0..3 {
+            let u = d[a][i] * inv;
+            dv[a][i] = u;
+            lit.v[a][i] = -u;
+            lit.n[a][i] = if e { geo.n[a][i] } else { -geo.n[a][i] };
+            lit.ns[a][i] = if e { geo.ns[a][i] } else { -geo.ns[a][i] };
+            lit.p[a][i] = geo.p[a][i];
+            lit.out_n[a][i] = geo.n[a][i];
+        }
+        lit.p_err[i] = geo.p_err[i];
+    }
+}
+
+isa_dispatch! {
+    /// `prepare_lanes` in the machine's version.
+    fn prepare_isa(rays: &[Ray; K], geo: &Geo, lit: &mut Lit, dv: &mut [[f64; K]; 3]) = prepare_lanes;
+}
+
+/// What `branch_lanes` finds for the reflected and refracted rays of a level's hits.
+struct Branch {
+    /// Per lane: cos θᵢ (clamped to [0, 1]) and the indices on both sides.
+    cos_i: [f64; K],
+    n1: [f64; K],
+    n2: [f64; K],
+    /// The exact Fresnel reflectance (`fresnel::dielectric`'s R, 1 under its total
+    /// internal reflection), and the lanes that refract (`snell::refract` is not `None`)
+    /// with their directions.
+    f: [f64; K],
+    refracts: Mask,
+    dt: [[f64; K]; 3],
+    /// The mirror directions, and both rays' origins (`SurfaceInteraction::spawn`).
+    dr: [[f64; K]; 3],
+    or: [[f64; K]; 3],
+    ot: [[f64; K]; 3],
+    /// Lanes whose object `flat` or `convex` (`Scene::never_returns`), and the lanes whose
+    /// reflected and refracted rays then skip it.
+    flat: Mask,
+    convex: Mask,
+    skip_r: Mask,
+    skip_t: Mask,
+}
+
+/// The pushed-off origin `fp::offset_origin_err` of a ray along `dir` from lane i's hit.
+#[inline(always)]
+fn spawn_lane(geo: &Geo, n: &[[f64; K]; 3], dir: [f64; 3], i: usize) -> [f64; 3] {
+    let (px, py, pz) = (geo.p[0][i], geo.p[1][i], geo.p[2][i]);
+    let pa = fp::greater(fp::greater(px.abs(), py.abs()), pz.abs());
+    let so = (fp::ORIGIN_OFFSET_REL * (1.0 + pa)).max(fp::P_ERR_OFFSET_FACTOR * geo.p_err[i]);
+    let (nx, ny, nz) = (n[0][i], n[1][i], n[2][i]);
+    let (ox, oy, oz) = (nx * so, ny * so, nz * so);
+    let below = dir[0] * nx + dir[1] * ny + dir[2] * nz < 0.0;
+    if below {
+        [px - ox, py - oy, pz - oz]
+    } else {
+        [px + ox, py + oy, pz + oz]
+    }
+}
+
+/// The lane-wise part of `branch_packet` for every lane: cos θᵢ = clamp(−d·n), the mirror
+/// direction (`snell::reflect`), with the indices `b.n1`, `b.n2` the refracted direction
+/// (`snell::refract`) and the exact Fresnel reflectance (`fresnel::dielectric`), both
+/// rays' origins (`spawn`) and whether they skip their object (`skip_leaving`): the same
+/// operations in the same order as the one-ray code.
+#[inline(always)]
+fn branch_lanes(geo: &Geo, n: &[[f64; K]; 3], d: &[[f64; K]; 3], b: &mut Branch) {
+    let mut refracts: Mask = 0;
+    let (mut skip_r, mut skip_t): (Mask, Mask) = (0, 0);
+    for i in 0..K {
+        let (dx, dy, dz) = (d[0][i], d[1][i], d[2][i]);
+        let (nx, ny, nz) = (n[0][i], n[1][i], n[2][i]);
+        let dn = dx * nx + dy * ny + dz * nz;
+        let cos_i = (-dn).clamp(0.0, 1.0);
+        b.cos_i[i] = cos_i;
+        // `snell::reflect`: d − 2(d·n)n.
+        let k = 2.0 * dn;
+        let r = [dx - k * nx, dy - k * ny, dz - k * nz];
+        // `snell::refract` with η = n1/n2 and its own, unclamped cos θᵢ.
+        let (n1, n2) = (b.n1[i], b.n2[i]);
+        let eta = n1 / n2;
+        let ci = -dn;
+        let sin2_t = eta * eta * (1.0 - ci * ci).max(0.0);
+        let tir = sin2_t >= 1.0;
+        let cos_t = (1.0 - sin2_t).sqrt();
+        let g = eta * ci - cos_t;
+        let t = [eta * dx + g * nx, eta * dy + g * ny, eta * dz + g * nz];
+        // `fresnel::dielectric`.
+        let s2 = (n1 / n2).powi(2) * (1.0 - cos_i * cos_i);
+        let ct = (1.0 - s2).sqrt();
+        let (a1, b1) = (n1 * cos_i, n2 * ct);
+        let rs = ((a1 - b1) / (a1 + b1)).powi(2);
+        let (c1, d1) = (n2 * cos_i, n1 * ct);
+        let rp = ((c1 - d1) / (c1 + d1)).powi(2);
+        b.f[i] = if s2 >= 1.0 { 1.0 } else { 0.5 * (rs + rp) };
+        refracts |= Mask::from(!tir) << i;
+        let or = spawn_lane(geo, n, r, i);
+        let ot = spawn_lane(geo, n, t, i);
+        let (ox, oy, oz) = (geo.n[0][i], geo.n[1][i], geo.n[2][i]);
+        let out_r = ox * r[0] + oy * r[1] + oz * r[2] > 0.0;
+        let out_t = ox * t[0] + oy * t[1] + oz * t[2] > 0.0;
+        let (flat, convex) = (b.flat & (1 << i) != 0, b.convex & (1 << i) != 0);
+        skip_r |= Mask::from(flat | (convex & out_r)) << i;
+        skip_t |= Mask::from(flat | (convex & out_t)) << i;
+        for a in 0..3 {
+            b.dr[a][i] = r[a];
+            b.dt[a][i] = t[a];
+            b.or[a][i] = or[a];
+            b.ot[a][i] = ot[a];
+        }
+    }
+    (b.refracts, b.skip_r, b.skip_t) = (refracts, skip_r, skip_t);
+}
+
+isa_dispatch! {
+    /// `branch_lanes` in the machine's version.
+    fn branch_isa(geo: &Geo, n: &[[f64; K]; 3], d: &[[f64; K]; 3], b: &mut Branch) = branch_lanes;
+}
+
 /// A light as the feeler kernel sees it.
 #[derive(Clone, Copy)]
 enum Source {
@@ -728,11 +1161,10 @@ impl Packets {
 /// hold what earlier packets left, which the kernels compute on and ignore.
 pub struct Level<const L: usize> {
     hits: [Option<SceneHit>; K],
-    sis: [SurfaceInteraction; K],
+    geo: Geo,
     l: [SampledSpectrum<L>; K],
-    nv: [Vec3; K],
-    nsv: [Vec3; K],
-    dv: [Vec3; K],
+    dv: [[f64; K]; 3],
+    br: Branch,
     cdv: [SampledSpectrum<L>; K],
     ksv: [SampledSpectrum<L>; K],
     lit: Lit,
@@ -759,11 +1191,24 @@ impl<const L: usize> Level<L> {
         let (z3, ray) = ([[0.0; K]; 3], Ray::new(Vec3::ZERO, Vec3::ZERO));
         Box::new(Level {
             hits: [None; K],
-            sis: [SurfaceInteraction::default(); K],
+            geo: Geo::zero(),
             l: z,
-            nv: [Vec3::ZERO; K],
-            nsv: [Vec3::ZERO; K],
-            dv: [Vec3::ZERO; K],
+            dv: z3,
+            br: Branch {
+                cos_i: [0.0; K],
+                n1: [1.0; K],
+                n2: [1.0; K],
+                f: [0.0; K],
+                refracts: 0,
+                dt: z3,
+                dr: z3,
+                or: z3,
+                ot: z3,
+                flat: 0,
+                convex: 0,
+                skip_r: 0,
+                skip_t: 0,
+            },
             cdv: z,
             lit: Lit {
                 lanes: 0,
@@ -885,16 +1330,34 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         for i in lanes(u64::from(mask)) {
             match &lv.hits[i] {
                 None => out[i] = scene.settings.background.sample(&wls[i]),
-                Some(sh) => {
-                    scene.surface_into(&rays[i], sh, &mut lv.sis[i]);
-                    group |= 1 << i;
+                Some(_) => group |= 1 << i,
+            }
+        }
+        // The surface records, object by object: lanes on an object a kernel covers
+        // together, the others one by one.
+        let mut rest = group;
+        while rest != 0 {
+            let obj = lv.hits[rest.trailing_zeros() as usize].as_ref().map_or(u32::MAX, |h| h.object);
+            let mut same: Mask = 0;
+            for i in lanes(u64::from(rest)) {
+                same |= Mask::from(lv.hits[i].as_ref().is_some_and(|h| h.object == obj)) << i;
+            }
+            rest &= !same;
+            if pk.surfaces(obj, rays, same, &lv.hits, &mut lv.geo) {
+                continue;
+            }
+            let mut si = SurfaceInteraction::default();
+            for i in lanes(u64::from(same)) {
+                if let Some(sh) = &lv.hits[i] {
+                    scene.surface_into(&rays[i], sh, &mut si);
+                    lv.geo.set(i, &si);
                 }
             }
         }
         if group != 0 {
             self.shade_packet(pk, levels, lv, rays, group, wls, depth, weight, media);
             for i in lanes(u64::from(group)) {
-                out[i] = self.absorbed(lv.l[i], &rays[i], lv.sis[i].t, &media[i], &wls[i]).map(fp::sanitize);
+                out[i] = self.absorbed(lv.l[i], &rays[i], lv.geo.t[i], &media[i], &wls[i]).map(fp::sanitize);
             }
         }
         levels.put(depth as usize, level);
@@ -915,20 +1378,20 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         media: &[MediumStack; K],
     ) {
         let scene = self.scene;
+        prepare_isa(pk.isa, rays, &lv.geo, &mut lv.lit, &mut lv.dv);
         let mut phong: Mask = 0;
         for i in lanes(u64::from(group)) {
-            let (si, wl) = (&lv.sis[i], &wls[i]);
-            let m = &scene.materials[si.material as usize];
-            (lv.nv[i], lv.nsv[i]) = if si.entering { (si.n, si.shading_n) } else { (-si.n, -si.shading_n) };
-            lv.dv[i] = rays[i].dir.normalize();
-            lv.cdv[i] = m.diffuse.at(si.uv).sample(wl);
-            lv.l[i] = self.unlit(m, lv.cdv[i], wl);
-            phong |= Mask::from(!m.diffuse.is_zero() || !m.specular.is_zero()) << i;
+            let (g, wl) = (&lv.geo, &wls[i]);
+            let mat = g.material[i] as usize;
+            let (m, mi) = (&scene.materials[mat], &pk.mats[mat]);
+            lv.cdv[i] = m.diffuse.at([g.uv[0][i], g.uv[1][i]]).sample(wl);
+            lv.l[i] = if mi.dark { SampledSpectrum::zero() } else { self.unlit(m, lv.cdv[i], wl) };
+            phong |= Mask::from(mi.phong) << i;
         }
 
         // Direct light: per light, the lanes' feelers found and cast together.
         if phong != 0 {
-            self.lit(phong, lv, wls);
+            self.lit(pk, phong, lv, wls);
             let uniform_wl = wls[0].mode == Mode::Rgb;
             for (li, light) in scene.lights.iter().enumerate() {
                 if light.emission().is_zero() {
@@ -970,7 +1433,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                 }
                 self.stats.shadow += u64::from(cast.count_ones());
                 for i in lanes(u64::from(cast)) {
-                    lv.fskip[i] = if lv.f.skip_own & (1 << i) != 0 { lv.sis[i].object } else { u32::MAX };
+                    lv.fskip[i] = if lv.f.skip_own & (1 << i) != 0 { lv.geo.object[i] } else { u32::MAX };
                 }
                 let f = &lv.f;
                 if self.opts.transparent_shadows || pk.scalar || cast.count_ones() <= SCALAR_MAX_LANES {
@@ -997,44 +1460,34 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         }
         let mut branching: Mask = 0;
         for i in lanes(u64::from(group)) {
-            let m = &scene.materials[lv.sis[i].material as usize];
-            branching |= Mask::from(m.is_reflective() || m.is_transparent()) << i;
+            branching |= Mask::from(pk.mats[lv.geo.material[i] as usize].branches) << i;
         }
         if branching != 0 {
             self.branch_packet(pk, levels, lv, branching, wls, depth, weight, media);
         }
     }
 
-    /// The `Lit` record (`lv.lit`) of lanes `phong` of a packet's hits, and their
-    /// specular colours (`lv.ksv`).
+    /// The rest of the `Lit` record (`lv.lit`, after `prepare_lanes`) of lanes `phong` of
+    /// a packet's hits, and their specular colours (`lv.ksv`).
     #[inline(always)]
-    fn lit<const L: usize>(&self, phong: Mask, lv: &mut Level<L>, wls: &[SampledWavelengths<L>; K]) {
+    fn lit<const L: usize>(&self, pk: &Packets, phong: Mask, lv: &mut Level<L>, wls: &[SampledWavelengths<L>; K]) {
         let scene = self.scene;
         let lit = &mut lv.lit;
         (lit.lanes, lit.flat, lit.convex, lit.spec, lit.powf) = (phong, 0, 0, 0, 0);
         lit.whole = [0; K];
         for i in lanes(u64::from(phong)) {
-            let si = &lv.sis[i];
-            let m = &scene.materials[si.material as usize];
-            let (p, n, ns, v, on) =
-                (si.p.to_array(), lv.nv[i].to_array(), lv.nsv[i].to_array(), (-lv.dv[i]).to_array(), si.n.to_array());
-            for a in 0..3 {
-                lit.p[a][i] = p[a];
-                lit.n[a][i] = n[a];
-                lit.ns[a][i] = ns[a];
-                lit.v[a][i] = v[a];
-                lit.out_n[a][i] = on[a];
-            }
-            lit.p_err[i] = si.p_err;
-            match scene.leaving(si.object) {
+            let mat = lv.geo.material[i] as usize;
+            let m = &scene.materials[mat];
+            match pk.objs[lv.geo.object[i] as usize].leaving {
                 Leaving::Flat => lit.flat |= 1 << i,
                 Leaving::Convex => lit.convex |= 1 << i,
                 Leaving::Other => {}
             }
             lv.ksv[i] = m.specular.sample(&wls[i]);
-            if !m.specular.is_zero() {
+            let mi = &pk.mats[mat];
+            if mi.spec {
                 lit.spec |= 1 << i;
-                match fp::whole_up_to(m.shininess, 4096) {
+                match mi.whole {
                     Some(n) => lit.whole[i] = n,
                     None => {
                         lit.powf |= 1 << i;
@@ -1062,30 +1515,51 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         media: &[MediumStack; K],
     ) {
         let scene = self.scene;
-        let (mut rm, mut tm, mut transparent): (Mask, Mask, Mask) = (0, 0, 0);
+        // Per lane, what the lane kernel reads: both sides' indices and the media beyond
+        // (no index is dispersive, `Packets::new`: each side is one value in every lane;
+        // a mirror needs neither), and the object's rule of `never_returns`.
+        let (mut transparent, mut flat, mut convex): (Mask, Mask, Mask) = (0, 0, 0);
         for i in lanes(u64::from(branching)) {
-            let (si, wl) = (&lv.sis[i], &wls[i]);
-            let m = &scene.materials[si.material as usize];
-            let is_t = m.is_transparent();
-            let (n, d) = (lv.nv[i], lv.dv[i]);
-            let cos_i = (-d.dot(n)).clamp(0.0, 1.0);
+            let g = &lv.geo;
+            if pk.mats[g.material[i] as usize].transparent {
+                let entering = g.entering & (1 << i) != 0;
+                (lv.br.n1[i], lv.br.n2[i], lv.tmedia[i]) = pk.interface(g.object[i], entering, media[i]);
+                transparent |= 1 << i;
+            }
+            match pk.objs[g.object[i] as usize].leaving {
+                Leaving::Flat => flat |= 1 << i,
+                Leaving::Convex => convex |= 1 << i,
+                Leaving::Other => {}
+            }
+        }
+        (lv.br.flat, lv.br.convex) = (flat, convex);
+        branch_isa(pk.isa, &lv.geo, &lv.lit.n, &lv.dv, &mut lv.br);
+        let (mut rm, mut tm) = (0, 0);
+        for i in lanes(u64::from(branching)) {
+            let wl = &wls[i];
+            let mat = lv.geo.material[i] as usize;
+            let m = &scene.materials[mat];
+            let is_t = transparent & (1 << i) != 0;
+            let b = &lv.br;
+            let v = |a: &[[f64; K]; 3]| Vec3::new(a[0][i], a[1][i], a[2][i]);
             lv.kr[i] = m.reflect.sample(wl);
             let mut dir = None;
-            let mut media_t = media[i];
             if is_t {
-                // No index is dispersive (`Packets::new`): both sides are one value in
-                // every lane (`interface_uniform`); a mirror needs neither.
-                let (n1, n2, beyond) = self.interface_uniform(si, m, media[i]);
-                media_t = beyond;
                 let rt = m.transmit.sample(wl);
-                let fr = fresnel_refract(m.fresnel, d, n, cos_i, n1, n2);
+                let t = (b.refracts & (1 << i) != 0).then(|| v(&b.dt));
+                // `fresnel_refract`: the lane kernel's terms, Schlick's one lane at a time.
+                let fr = match m.fresnel {
+                    FresnelMode::Exact => (b.f[i], t),
+                    FresnelMode::None => (if t.is_none() { 1.0 } else { 0.0 }, t),
+                    mode => fresnel_refract(mode, v(&lv.dv), v(&lv.lit.n), b.cos_i[i], b.n1[i], b.n2[i]),
+                };
                 dir = fresnel_terms(fr, &rt, &mut lv.kr[i], &mut lv.kt[i]);
-                transparent |= 1 << i;
                 lv.lt[i] = SampledSpectrum::zero();
             }
             let wr = weight[i] * lv.kr[i];
             if self.keeps(wr.max_in(wl.mask) * wl.share(wl.mask)) {
-                (lv.rrays[i], lv.rskip[i]) = scene.ray_leaving(si, n, snell::reflect(d, n));
+                lv.rrays[i] = Ray::new(v(&b.or), v(&b.dr));
+                lv.rskip[i] = if b.skip_r & (1 << i) != 0 { lv.geo.object[i] } else { u32::MAX };
                 lv.rw[i] = wr;
                 rm |= 1 << i;
             }
@@ -1097,11 +1571,11 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                 };
                 if pending != wl.mask {
                     // Part of the channels refracts: `refract_group`, one ray at a time.
-                    let si = lv.sis[i];
+                    let (si, n, media_t) = (lv.geo.get(i), v(&lv.lit.n), lv.tmedia[i]);
                     self.refract_group(&si, n, dir, pending, wl, wt, depth, media_t, NodeId(0), &mut lv.lt[i]);
                 } else if self.keeps(wt.max_in(pending) * wl.share(pending)) {
-                    (lv.trays[i], lv.tskip[i]) = scene.ray_leaving(&lv.sis[i], n, dir);
-                    lv.tmedia[i] = media_t;
+                    lv.trays[i] = Ray::new(v(&b.ot), dir);
+                    lv.tskip[i] = if b.skip_t & (1 << i) != 0 { lv.geo.object[i] } else { u32::MAX };
                     lv.tw[i] = wt;
                     tm |= 1 << i;
                 }
@@ -1229,6 +1703,125 @@ transform = [{ scale = [1.0, 2.0, 0.5] }, { rotate = [0, 1, 0, 30] }, { translat
         assert!(
             hits > 30_000 && blocked > 10_000 && blocked < 50_000 && parallel > 5000,
             "{hits} {blocked} {parallel}"
+        );
+    }
+
+    /// The lane kernels of the shading give each lane the one-ray code's numbers, bit for
+    /// bit: the surface records of `surfaces_lanes` are `Scene::surface_into`'s (spheres,
+    /// a y-up floor and a tilted, textured plane, boxes with and without a transform, hit
+    /// from outside and inside), and `branch_lanes` finds `snell::reflect`'s and
+    /// `snell::refract`'s directions, `fresnel::reflectance`'s exact term, the origins of
+    /// `Scene::ray_leaving` and the objects it skips, entering glass and leaving it.
+    #[test]
+    fn the_shading_kernels_give_each_lane_the_one_ray_numbers() {
+        let tilted = "[[object]]\nshape = \"plane\"\nnormal = [0.3, 0.2, -0.9327379053088815]\noffset = -2.5\nmaterial = \"check\"\n\
+            [materials.check]\ndiffuse = { checker = [[0.1, 0.1, 0.1], [0.8, 0.8, 0.8]], scale = 0.5 }\n";
+        // The scene's untransformed box, or in its place the tilted plane.
+        let boxed = "[[object]]\nshape = \"box\"\nmin = [0.5, 0.0, 0.5]\nmax = [1.5, 1.0, 1.5]\n";
+        assert!(SCENE.contains(boxed));
+        let isas = [Isa::Base, Isa::detect()];
+        let mut rng = Rng::for_pixel(11, 0);
+        let mut u = |a: f64, b: f64| a + (b - a) * rng.next_f64();
+        let bits = |v: Vec3| v.to_array().map(f64::to_bits);
+        let (mut records, mut refracted, mut tir, mut inside) = (0, 0, 0, 0);
+        for round in 0..4000 {
+            let src = if round % 2 == 0 { SCENE.to_string() } else { SCENE.replace(boxed, tilted) };
+            let scene = crate::loader::load_str(&src, "t.toml", Path::new(".")).unwrap();
+            let pk = Packets::new(&scene, 3).expect("the kernels cover the scene");
+            assert_eq!(pk.kernels.len(), 4);
+            let mut rays = [Ray::new(Vec3::ZERO, Vec3::X); K];
+            for ray in rays.iter_mut() {
+                let o = Vec3::new(u(-3.0, 3.0), u(-0.5, 3.0), u(-3.0, 3.0));
+                let target = Vec3::new(u(-2.5, 2.5), u(-0.2, 2.5), u(-2.0, 2.0));
+                // Directions of any length: the records normalise them.
+                *ray = Ray::new(o, (target - o) * u(0.2, 3.0));
+            }
+            let mask: Mask = if round % 5 == 0 { 0b0110_1101 } else { (1 << K) - 1 };
+            let mut hits = [None; K];
+            for i in lanes(u64::from(mask)) {
+                hits[i] = scene.intersect_skipping(&rays[i], f64::INFINITY, u32::MAX, &mut Stats::default());
+            }
+            for isa in isas {
+                let pk = Packets { isa, ..pk.clone() };
+                let mut geo = Geo::zero();
+                let mut want = [SurfaceInteraction::default(); K];
+                let mut rest: Mask = lanes(u64::from(mask)).filter(|&i| hits[i].is_some()).fold(0, |m, i| m | 1 << i);
+                while rest != 0 {
+                    let obj = hits[rest.trailing_zeros() as usize].unwrap().object;
+                    let same =
+                        lanes(u64::from(rest)).filter(|&i| hits[i].unwrap().object == obj).fold(0, |m, i| m | 1 << i);
+                    rest &= !same;
+                    // Only the textured sphere is not covered; this scene has none.
+                    assert!(pk.surfaces(obj, &rays, same, &hits, &mut geo), "object {obj}");
+                    for i in lanes(u64::from(same)) {
+                        scene.surface_into(&rays[i], hits[i].as_ref().unwrap(), &mut want[i]);
+                        let got = geo.get(i);
+                        let w = &want[i];
+                        assert_eq!(
+                            (bits(got.p), bits(got.n), bits(got.shading_n), got.uv.map(f64::to_bits)),
+                            (bits(w.p), bits(w.n), bits(w.shading_n), w.uv.map(f64::to_bits)),
+                            "{isa:?} lane {i} object {obj} {:?}",
+                            rays[i]
+                        );
+                        assert_eq!(
+                            (got.t.to_bits(), got.p_err.to_bits(), got.object, got.material, got.entering),
+                            (w.t.to_bits(), w.p_err.to_bits(), w.object, w.material, w.entering)
+                        );
+                        records += 1;
+                        inside += usize::from(!w.entering);
+                    }
+                }
+                // The branches of every hit lane, as glass of index 1.5 in air.
+                let mut lit = Level::<3>::new().lit;
+                let mut dv = [[0.0; K]; 3];
+                prepare_isa(isa, &rays, &geo, &mut lit, &mut dv);
+                let mut br = Level::<3>::new().br;
+                for i in lanes(u64::from(mask)).filter(|&i| hits[i].is_some()) {
+                    let w = &want[i];
+                    (br.n1[i], br.n2[i]) = if w.entering { (1.0, 1.5) } else { (1.5, 1.0) };
+                    match pk.objs[w.object as usize].leaving {
+                        Leaving::Flat => br.flat |= 1 << i,
+                        Leaving::Convex => br.convex |= 1 << i,
+                        Leaving::Other => {}
+                    }
+                }
+                branch_isa(isa, &geo, &lit.n, &dv, &mut br);
+                for i in lanes(u64::from(mask)).filter(|&i| hits[i].is_some()) {
+                    let w = &want[i];
+                    let v = |a: &[[f64; K]; 3]| Vec3::new(a[0][i], a[1][i], a[2][i]);
+                    let (n, d) =
+                        if w.entering { (w.n, rays[i].dir.normalize()) } else { (-w.n, rays[i].dir.normalize()) };
+                    assert_eq!((bits(v(&lit.n)), bits(v(&dv))), (bits(n), bits(d)), "{isa:?} lane {i}");
+                    let cos_i = (-d.dot(n)).clamp(0.0, 1.0);
+                    assert_eq!(br.cos_i[i].to_bits(), cos_i.to_bits());
+                    let (n1, n2) = (br.n1[i], br.n2[i]);
+                    let (f, t) = fresnel_refract(FresnelMode::Exact, d, n, cos_i, n1, n2);
+                    assert_eq!(br.f[i].to_bits(), f.to_bits(), "{isa:?} lane {i}: F");
+                    let r = crate::optics::snell::reflect(d, n);
+                    let (ray_r, skip_r) = scene.ray_leaving(w, n, r);
+                    assert_eq!((bits(v(&br.dr)), bits(v(&br.or))), (bits(r), bits(ray_r.origin)), "{isa:?} lane {i}");
+                    assert_eq!(br.skip_r & (1 << i) != 0, skip_r != u32::MAX);
+                    assert_eq!(br.refracts & (1 << i) != 0, t.is_some(), "{isa:?} lane {i}: TIR");
+                    if let Some(t) = t {
+                        let (ray_t, skip_t) = scene.ray_leaving(w, n, t);
+                        assert_eq!(
+                            (bits(v(&br.dt)), bits(v(&br.ot))),
+                            (bits(t), bits(ray_t.origin)),
+                            "{isa:?} lane {i}"
+                        );
+                        assert_eq!(br.skip_t & (1 << i) != 0, skip_t != u32::MAX);
+                        refracted += 1;
+                    } else {
+                        tir += 1;
+                    }
+                }
+            }
+        }
+        // Rays meet every kind of surface from both sides, and light both refracts and is
+        // totally reflected, so no branch of the kernels goes untested.
+        assert!(
+            records > 20_000 && inside > 1000 && refracted > 10_000 && tir > 100,
+            "{records} {inside} {refracted} {tir}"
         );
     }
 
