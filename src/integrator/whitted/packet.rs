@@ -86,6 +86,8 @@ enum Isa {
 pub struct Packets {
     /// (object, kernel), in the order the scene's search tests the objects.
     kernels: Vec<(u32, Kernel)>,
+    /// The kernels of `surfaces_lanes`, of every object a kernel covers (`ObjInfo::kernel`).
+    shapes: Vec<Kernel>,
     isa: Isa,
     /// No kernels: the scene's one-ray queries answer every lane.
     scalar: bool,
@@ -124,8 +126,10 @@ struct ObjInfo {
     /// Its material, and whether that is textured (`surface_with`'s `want_uv`).
     material: u32,
     textured: bool,
-    /// Its kernel (an index into `Packets::kernels`), or `u32::MAX`.
+    /// Its kernel (an index into `Packets::shapes`), or `u32::MAX`.
     kernel: u32,
+    /// Its material absorbs (`Whitted::absorbed` attenuates inside it).
+    absorbs: bool,
 }
 
 impl MatInfo {
@@ -219,7 +223,7 @@ isa_dispatch! {
     /// The nearest hit of each ray of `mask` (`None` for a miss), object `skip[i]` not
     /// tested for lane i: per lane what `Scene::intersect_skipping` answers (and
     /// `Scene::intersect_from`, which answers the same). Returns the tests made.
-    fn nearest_isa(kernels: &[(u32, Kernel)], rays: &[Ray; K], mask: Mask, skip: &[u32; K], out: &mut [Option<SceneHit>; K]) -> u64 = nearest_lanes;
+    fn nearest_isa(kernels: &[(u32, Kernel)], rays: &Soa, mask: Mask, skip: &[u32; K], out: &mut [Option<SceneHit>; K]) -> u64 = nearest_lanes;
 }
 
 isa_dispatch! {
@@ -261,11 +265,22 @@ impl Packets {
                     material,
                     textured: m.diffuse.is_textured(),
                     kernel: u32::MAX,
+                    absorbs: m.absorption.is_some(),
                 }
             })
             .collect();
+        // The surface records' kernels, of every object they cover (the kernels of
+        // `surfaces_lanes` need only the shape), in scenes with a BVH too.
+        let mut shapes = Vec::new();
+        for (i, o) in objs.iter_mut().enumerate() {
+            if let Some(k) = Self::kernel_of(scene, i) {
+                o.kernel = shapes.len() as u32;
+                shapes.push(k);
+            }
+        }
         let scalar = (!scene.transparent_shadows()).then(|| Packets {
             kernels: Vec::new(),
+            shapes: shapes.clone(),
             isa: Isa::detect(),
             scalar: true,
             mats: mats.clone(),
@@ -276,27 +291,31 @@ impl Packets {
         }
         let mut kernels = Vec::new();
         for &i in scene.bvh.always_tested() {
-            let o = &scene.objects[i as usize];
-            let k = match (&o.shape, &o.transform) {
-                (Shape::Sphere(s), None) if s.algorithm == SphereAlgorithm::Geometric => {
-                    Kernel::Sphere { c: s.center.to_array(), r: s.radius }
+            match Self::kernel_of(scene, i as usize) {
+                Some(k @ (Kernel::Plane { .. } | Kernel::Box { .. })) => kernels.push((i, k)),
+                Some(k @ Kernel::Sphere { .. }) if matches!(&scene.objects[i as usize].shape, Shape::Sphere(s) if s.algorithm == SphereAlgorithm::Geometric) => {
+                    kernels.push((i, k))
                 }
-                (Shape::Plane(p), None) => Kernel::Plane { n: p.normal.to_array(), offset: p.offset },
-                (Shape::Box(b), t) => Kernel::Box {
-                    b: *b,
-                    to_object: t.clone(),
-                    enclosing: scene
-                        .enclosing
-                        .get(i as usize)
-                        .and_then(|e| e.as_ref())
-                        .map(|e| (e.center.to_array(), e.radius)),
-                },
                 _ => return scalar,
-            };
-            objs[i as usize].kernel = kernels.len() as u32;
-            kernels.push((i, k));
+            }
         }
-        Some(Packets { kernels, isa: Isa::detect(), scalar: false, mats, objs })
+        Some(Packets { kernels, shapes, isa: Isa::detect(), scalar: false, mats, objs })
+    }
+
+    /// Object `i` as the kernels test it: an untransformed sphere or plane, or a box under
+    /// any transform; `None` for the other shapes.
+    fn kernel_of(scene: &Scene, i: usize) -> Option<Kernel> {
+        let o = &scene.objects[i];
+        Some(match (&o.shape, &o.transform) {
+            (Shape::Sphere(s), None) => Kernel::Sphere { c: s.center.to_array(), r: s.radius },
+            (Shape::Plane(p), None) => Kernel::Plane { n: p.normal.to_array(), offset: p.offset },
+            (Shape::Box(b), t) => Kernel::Box {
+                b: *b,
+                to_object: t.clone(),
+                enclosing: scene.enclosing.get(i).and_then(|e| e.as_ref()).map(|e| (e.center.to_array(), e.radius)),
+            },
+            _ => return None,
+        })
     }
 
     /// How a render with `packets` traces its samples, for `--stats`.
@@ -339,9 +358,9 @@ impl Packets {
     /// `geo` by `surfaces_isa` if its kernel covers the object (an untextured sphere, a
     /// plane, a box); false, and nothing written, if not.
     #[inline]
-    fn surfaces(&self, obj: u32, rays: &[Ray; K], mask: Mask, hits: &[Option<SceneHit>; K], geo: &mut Geo) -> bool {
+    fn surfaces(&self, obj: u32, rays: &Soa, mask: Mask, hits: &[Option<SceneHit>; K], geo: &mut Geo) -> bool {
         let o = &self.objs[obj as usize];
-        let Some((_, k)) = self.kernels.get(o.kernel as usize) else {
+        let Some(k) = self.shapes.get(o.kernel as usize) else {
             return false;
         };
         if o.textured && matches!(k, Kernel::Sphere { .. }) {
@@ -353,7 +372,7 @@ impl Packets {
 
     /// `nearest_isa` with the kernels of the scene.
     #[inline]
-    fn nearest(&self, rays: &[Ray; K], mask: Mask, skip: &[u32; K], out: &mut [Option<SceneHit>; K]) -> u64 {
+    fn nearest(&self, rays: &Soa, mask: Mask, skip: &[u32; K], out: &mut [Option<SceneHit>; K]) -> u64 {
         nearest_isa(self.isa, &self.kernels, rays, mask, skip, out)
     }
 
@@ -368,12 +387,11 @@ impl Packets {
 #[inline(always)]
 fn nearest_lanes(
     kernels: &[(u32, Kernel)],
-    rays: &[Ray; K],
+    s: &Soa,
     mask: Mask,
     skip: &[u32; K],
     out: &mut [Option<SceneHit>; K],
 ) -> u64 {
-    let s = Soa::new(rays, mask);
     let mut t = [f64::INFINITY; K];
     let mut obj = [u32::MAX; K];
     let mut prim = [0u32; K];
@@ -387,7 +405,7 @@ fn nearest_lanes(
             continue;
         }
         tests += u64::from(want.count_ones());
-        let (hit, th, face) = test(k, &s, &t, want);
+        let (hit, th, face) = test(k, s, &t, want);
         for i in 0..K {
             if want & hit & (1 << i) != 0 {
                 t[i] = th[i];
@@ -635,12 +653,11 @@ fn aabox(
 fn surfaces_lanes(
     k: &Kernel,
     (obj, material): (u32, u32),
-    rays: &[Ray; K],
+    s: &Soa,
     mask: Mask,
     hits: &[Option<SceneHit>; K],
     geo: &mut Geo,
 ) {
-    let s = Soa::new(rays, mask);
     let fill = mask.trailing_zeros() as usize % K;
     let mut t = [0.0; K];
     let mut prim = [0u32; K];
@@ -682,8 +699,8 @@ fn surfaces_lanes(
         }
         Kernel::Box { b, to_object, .. } => {
             let local = match to_object {
-                Some(m) => to_object_space(m, &s),
-                None => s,
+                Some(m) => to_object_space(m, s),
+                None => *s,
             };
             let (lo, hi) = (b.min.to_array(), b.max.to_array());
             let mut nl = [[0.0; K]; 3];
@@ -754,7 +771,7 @@ fn surfaces_lanes(
 
 isa_dispatch! {
     /// `surfaces_lanes` in the machine's version.
-    fn surfaces_isa(k: &Kernel, id: (u32, u32), rays: &[Ray; K], mask: Mask, hits: &[Option<SceneHit>; K], geo: &mut Geo) = surfaces_lanes;
+    fn surfaces_isa(k: &Kernel, id: (u32, u32), rays: &Soa, mask: Mask, hits: &[Option<SceneHit>; K], geo: &mut Geo) = surfaces_lanes;
 }
 
 /// The surface records of a level's hits by lane (structure of arrays): per lane what
@@ -825,12 +842,8 @@ impl Geo {
 /// `normalize`) and the direction to the viewer, into `lit` with the points and outward
 /// normals the feelers read, and the unit directions into `dv`.
 #[inline(always)]
-fn prepare_lanes(rays: &[Ray; K], geo: &Geo, lit: &mut Lit, dv: &mut [[f64; K]; 3]) {
-    let mut d = [[0.0; K]; 3];
-    for (i, r) in rays.iter().enumerate() {
-        let a = r.dir.to_array();
-        (d[0][i], d[1][i], d[2][i]) = (a[0], a[1], a[2]);
-    }
+fn prepare_lanes(rays: &Soa, geo: &Geo, lit: &mut Lit, dv: &mut [[f64; K]; 3]) {
+    let d = &rays.d;
     for i in 0..K {
         let inv = 1.0 / (d[0][i] * d[0][i] + d[1][i] * d[1][i] + d[2][i] * d[2][i]).sqrt();
         let e = geo.entering & (1 << i) != 0;
@@ -849,7 +862,7 @@ fn prepare_lanes(rays: &[Ray; K], geo: &Geo, lit: &mut Lit, dv: &mut [[f64; K]; 
 
 isa_dispatch! {
     /// `prepare_lanes` in the machine's version.
-    fn prepare_isa(rays: &[Ray; K], geo: &Geo, lit: &mut Lit, dv: &mut [[f64; K]; 3]) = prepare_lanes;
+    fn prepare_isa(rays: &Soa, geo: &Geo, lit: &mut Lit, dv: &mut [[f64; K]; 3]) = prepare_lanes;
 }
 
 /// What `branch_lanes` finds for the reflected and refracted rays of a level's hits.
@@ -1171,12 +1184,12 @@ pub struct Level<const L: usize> {
     f: Feelers,
     unblocked: [SampledSpectrum<L>; K],
     fskip: [u32; K],
-    rrays: [Ray; K],
+    rrays: Soa,
     rw: [SampledSpectrum<L>; K],
     rskip: [u32; K],
     kr: [SampledSpectrum<L>; K],
     lr: [SampledSpectrum<L>; K],
-    trays: [Ray; K],
+    trays: Soa,
     tw: [SampledSpectrum<L>; K],
     tskip: [u32; K],
     tmedia: [MediumStack; K],
@@ -1188,7 +1201,7 @@ pub struct Level<const L: usize> {
 impl<const L: usize> Level<L> {
     fn new() -> Box<Self> {
         let z = [SampledSpectrum::zero(); K];
-        let (z3, ray) = ([[0.0; K]; 3], Ray::new(Vec3::ZERO, Vec3::ZERO));
+        let z3 = [[0.0; K]; 3];
         Box::new(Level {
             hits: [None; K],
             geo: Geo::zero(),
@@ -1237,12 +1250,12 @@ impl<const L: usize> Level<L> {
             },
             unblocked: z,
             fskip: [u32::MAX; K],
-            rrays: [ray; K],
+            rrays: Soa::zero(),
             rw: z,
             rskip: [u32::MAX; K],
             kr: z,
             lr: z,
-            trays: [ray; K],
+            trays: Soa::zero(),
             tw: z,
             tskip: [u32::MAX; K],
             tmedia: [MediumStack::default(); K],
@@ -1295,7 +1308,8 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         let weight = [SampledSpectrum::splat(1.0); K];
         let media = [MediumStack::default(); K];
         let skip = [u32::MAX; K];
-        self.trace_packet(pk, levels, rays, mask, wls, RayKind::Primary, 0, &weight, &media, &skip, out);
+        let rays = Soa::new(rays, mask);
+        self.trace_packet(pk, levels, &rays, mask, wls, RayKind::Primary, 0, &weight, &media, &skip, out);
     }
 
     /// `trace` for the rays of lanes `mask`, lane i with its weight, media and skipped
@@ -1305,7 +1319,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         &mut self,
         pk: &Packets,
         levels: &mut Levels<L>,
-        rays: &[Ray; K],
+        rays: &Soa,
         mask: Mask,
         wls: &[SampledWavelengths<L>; K],
         kind: RayKind,
@@ -1323,7 +1337,8 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             self.stats.tests += pk.nearest(rays, mask, skip, &mut lv.hits);
         } else {
             for i in lanes(u64::from(mask)) {
-                lv.hits[i] = scene.intersect_from(&rays[i], f64::INFINITY, media[i].top(), skip[i], &mut self.stats);
+                lv.hits[i] =
+                    scene.intersect_from(&rays.ray(i), f64::INFINITY, media[i].top(), skip[i], &mut self.stats);
             }
         }
         let mut group: Mask = 0;
@@ -1349,7 +1364,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             let mut si = SurfaceInteraction::default();
             for i in lanes(u64::from(same)) {
                 if let Some(sh) = &lv.hits[i] {
-                    scene.surface_into(&rays[i], sh, &mut si);
+                    scene.surface_into(&rays.ray(i), sh, &mut si);
                     lv.geo.set(i, &si);
                 }
             }
@@ -1357,7 +1372,14 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         if group != 0 {
             self.shade_packet(pk, levels, lv, rays, group, wls, depth, weight, media);
             for i in lanes(u64::from(group)) {
-                out[i] = self.absorbed(lv.l[i], &rays[i], lv.geo.t[i], &media[i], &wls[i]).map(fp::sanitize);
+                // `absorbed` only inside an absorbing medium (else it returns l as it is).
+                let absorbs = media[i].top().is_some_and(|o| pk.objs[o as usize].absorbs);
+                let l = if absorbs {
+                    self.absorbed(lv.l[i], &rays.ray(i), lv.geo.t[i], &media[i], &wls[i])
+                } else {
+                    lv.l[i]
+                };
+                out[i] = l.map(fp::sanitize);
             }
         }
         levels.put(depth as usize, level);
@@ -1370,7 +1392,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         pk: &Packets,
         levels: &mut Levels<L>,
         lv: &mut Level<L>,
-        rays: &[Ray; K],
+        rays: &Soa,
         group: Mask,
         wls: &[SampledWavelengths<L>; K],
         depth: u32,
@@ -1534,6 +1556,9 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         }
         (lv.br.flat, lv.br.convex) = (flat, convex);
         branch_isa(pk.isa, &lv.geo, &lv.lit.n, &lv.dv, &mut lv.br);
+        // The reflected rays of every lane (those not traced are ignored, as the kernels
+        // ignore the lanes outside a mask).
+        (lv.rrays.o, lv.rrays.d) = (lv.br.or, lv.br.dr);
         let (mut rm, mut tm) = (0, 0);
         for i in lanes(u64::from(branching)) {
             let wl = &wls[i];
@@ -1558,7 +1583,6 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             }
             let wr = weight[i] * lv.kr[i];
             if self.keeps(wr.max_in(wl.mask) * wl.share(wl.mask)) {
-                lv.rrays[i] = Ray::new(v(&b.or), v(&b.dr));
                 lv.rskip[i] = if b.skip_r & (1 << i) != 0 { lv.geo.object[i] } else { u32::MAX };
                 lv.rw[i] = wr;
                 rm |= 1 << i;
@@ -1574,7 +1598,10 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                     let (si, n, media_t) = (lv.geo.get(i), v(&lv.lit.n), lv.tmedia[i]);
                     self.refract_group(&si, n, dir, pending, wl, wt, depth, media_t, NodeId(0), &mut lv.lt[i]);
                 } else if self.keeps(wt.max_in(pending) * wl.share(pending)) {
-                    lv.trays[i] = Ray::new(v(&b.ot), dir);
+                    let d = dir.to_array();
+                    for a in 0..3 {
+                        (lv.trays.o[a][i], lv.trays.d[a][i]) = (b.ot[a][i], d[a]);
+                    }
                     lv.tskip[i] = if b.skip_t & (1 << i) != 0 { lv.geo.object[i] } else { u32::MAX };
                     lv.tw[i] = wt;
                     tm |= 1 << i;
@@ -1684,7 +1711,7 @@ transform = [{ scale = [1.0, 2.0, 0.5] }, { rotate = [0, 1, 0, 30] }, { translat
             for isa in isas {
                 let pk = Packets { isa, ..pk.clone() };
                 let mut got = [None; K];
-                pk.nearest(&rays, mask, &skip, &mut got);
+                pk.nearest(&Soa::new(&rays, mask), mask, &skip, &mut got);
                 let (occl, _) = pk.occluded(&Soa::new(&rays, mask), mask, &t_max, &skip);
                 for i in lanes(u64::from(mask)) {
                     let want = scene.intersect_skipping(&rays[i], f64::INFINITY, skip[i], &mut Stats::default());
@@ -1752,7 +1779,7 @@ transform = [{ scale = [1.0, 2.0, 0.5] }, { rotate = [0, 1, 0, 30] }, { translat
                         lanes(u64::from(rest)).filter(|&i| hits[i].unwrap().object == obj).fold(0, |m, i| m | 1 << i);
                     rest &= !same;
                     // Only the textured sphere is not covered; this scene has none.
-                    assert!(pk.surfaces(obj, &rays, same, &hits, &mut geo), "object {obj}");
+                    assert!(pk.surfaces(obj, &Soa::new(&rays, mask), same, &hits, &mut geo), "object {obj}");
                     for i in lanes(u64::from(same)) {
                         scene.surface_into(&rays[i], hits[i].as_ref().unwrap(), &mut want[i]);
                         let got = geo.get(i);
@@ -1774,7 +1801,7 @@ transform = [{ scale = [1.0, 2.0, 0.5] }, { rotate = [0, 1, 0, 30] }, { translat
                 // The branches of every hit lane, as glass of index 1.5 in air.
                 let mut lit = Level::<3>::new().lit;
                 let mut dv = [[0.0; K]; 3];
-                prepare_isa(isa, &rays, &geo, &mut lit, &mut dv);
+                prepare_isa(isa, &Soa::new(&rays, mask), &geo, &mut lit, &mut dv);
                 let mut br = Level::<3>::new().br;
                 for i in lanes(u64::from(mask)).filter(|&i| hits[i].is_some()) {
                     let w = &want[i];
