@@ -11,9 +11,8 @@
 
 use crate::camera::Camera;
 use crate::film::Image;
-use crate::integrator::{Levels, NoTree, Packets, Whitted, PACKET_LANES};
+use crate::integrator::{Levels, NoTree, PacketRays, Packets, Whitted, PACKET_LANES};
 use crate::math::fp;
-use crate::math::Ray;
 use crate::sampling::{strata, Rng};
 use crate::scene::{RenderMode, Scene, Stats};
 use crate::spectrum::{Mode, Placement, SampledWavelengths, WavelengthSampling};
@@ -406,28 +405,27 @@ fn render_tile_packets<const L: usize>(
     let mut slots = [0usize; PACKET_LANES];
     let mut wls = [packet::<L>(mode, n, 0.5, s.wavelength_sampling); PACKET_LANES];
     let mut cmfs = [[[0.0; 4]; L]; PACKET_LANES];
-    let mut rays = [Ray::new(Default::default(), Default::default()); PACKET_LANES];
+    let mut rays = PacketRays::zero();
     let (mut xs, mut ys) = ([0.0; PACKET_LANES], [0.0; PACKET_LANES]);
     let mut mask;
     let mut count = 0usize;
     let mut levels = take_levels::<L>();
     // The camera rays of the first `count` samples, and the lanes that have one.
-    let camera_rays =
-        |xs: &[f64; PACKET_LANES], ys: &[f64; PACKET_LANES], count: usize, rays: &mut [Ray; PACKET_LANES]| {
-            let all = (1u32 << count) - 1;
-            if let Camera::Pinhole(c) = &scene.camera {
-                pk.pinhole_rays(c, xs, ys, w, h, rays);
-                return all;
+    let camera_rays = |xs: &[f64; PACKET_LANES], ys: &[f64; PACKET_LANES], count: usize, rays: &mut PacketRays| {
+        let all = (1u32 << count) - 1;
+        if let Camera::Pinhole(c) = &scene.camera {
+            pk.pinhole_rays(c, xs, ys, w, h, rays);
+            return all;
+        }
+        let mut mask = 0;
+        for k in 0..count {
+            if let Some(ray) = scene.camera.ray(xs[k], ys[k], w, h) {
+                rays.set(k, &ray);
+                mask |= 1 << k;
             }
-            let mut mask = 0;
-            for k in 0..count {
-                if let Some(ray) = scene.camera.ray(xs[k], ys[k], w, h) {
-                    rays[k] = ray;
-                    mask |= 1 << k;
-                }
-            }
-            mask
-        };
+        }
+        mask
+    };
     #[allow(clippy::too_many_arguments)]
     fn flush<const L: usize>(
         scene: &Scene,
@@ -438,7 +436,7 @@ fn render_tile_packets<const L: usize>(
         slots: &[usize; PACKET_LANES],
         wls: &[SampledWavelengths<L>; PACKET_LANES],
         cmfs: &[[crate::spectrum::LaneCmf; L]; PACKET_LANES],
-        rays: &[Ray; PACKET_LANES],
+        rays: &PacketRays,
         mask: u32,
         count: usize,
     ) {

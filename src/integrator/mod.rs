@@ -4,5 +4,6 @@ pub mod whitted;
 
 pub use ray_tree::{NoTree, RayKind, RayTreeSink, Recorder};
 pub use whitted::{
-    trace_stack_bytes, Levels, MediumStack, Packets, Whitted, WhittedOptions, MAX_DEPTH, PACKET_LANES, PACKET_MAX_DEPTH,
+    trace_stack_bytes, Levels, MediumStack, PacketRays, Packets, Whitted, WhittedOptions, MAX_DEPTH, PACKET_LANES,
+    PACKET_MAX_DEPTH,
 };

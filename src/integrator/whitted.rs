@@ -22,7 +22,7 @@ use crate::spectrum::{SampledSpectrum, SampledWavelengths};
 mod packet;
 mod split;
 
-pub use packet::{Levels, Packets, K as PACKET_LANES, PACKET_MAX_DEPTH};
+pub use packet::{Levels, Packets, Soa as PacketRays, K as PACKET_LANES, PACKET_MAX_DEPTH};
 
 /// Deepest nesting of media tracked; deeper objects are treated as if entered from the
 /// innermost tracked medium.

@@ -145,17 +145,19 @@ impl MatInfo {
     }
 }
 
-/// K rays, coordinates by lane (structure of arrays).
+/// K rays, coordinates by lane (structure of arrays): a packet's rays, as the kernels
+/// read them (`PacketRays` outside this module).
 #[derive(Clone, Copy)]
-struct Soa {
+pub struct Soa {
     o: [[f64; K]; 3],
     d: [[f64; K]; 3],
 }
 
 impl Soa {
-    /// The rays of `mask`; the other lanes hold the first ray of the mask, so that they
-    /// compute finite values (their answers are not read).
-    #[inline(always)]
+    /// The rays of `mask`; the other lanes hold the first ray of the mask (the tests'
+    /// packets; a render's lanes outside a mask hold what earlier packets left, on which
+    /// the kernels compute and which no answer reads).
+    #[cfg(test)]
     fn new(rays: &[Ray; K], mask: Mask) -> Self {
         let fill = rays[mask.trailing_zeros() as usize % K];
         let mut s = Soa { o: [[0.0; K]; 3], d: [[0.0; K]; 3] };
@@ -172,13 +174,22 @@ impl Soa {
 
     /// K rays at the origin with no direction.
     #[inline(always)]
-    fn zero() -> Self {
+    pub fn zero() -> Self {
         Soa { o: [[0.0; K]; 3], d: [[0.0; K]; 3] }
+    }
+
+    /// Lane `i` set to `ray`.
+    #[inline(always)]
+    pub fn set(&mut self, i: usize, ray: &Ray) {
+        let (o, d) = (ray.origin.to_array(), ray.dir.to_array());
+        for a in 0..3 {
+            (self.o[a][i], self.d[a][i]) = (o[a], d[a]);
+        }
     }
 
     /// The ray of lane `i`.
     #[inline(always)]
-    fn ray(&self, i: usize) -> Ray {
+    pub fn ray(&self, i: usize) -> Ray {
         Ray::new(
             Vec3::new(self.o[0][i], self.o[1][i], self.o[2][i]),
             Vec3::new(self.d[0][i], self.d[1][i], self.d[2][i]),
@@ -1090,19 +1101,21 @@ fn feelers_lanes(lit: &Lit, src: Source, out: &mut Feelers) {
         pw[i] = rdv[i].powf(lit.shininess[i]);
     }
     out.front = front;
-    out.skip_own = 0;
+    // Three loops of selects and arithmetic, each vectorised on its own (in one loop the
+    // compiler left them scalar, and the occluded kernel's vector loads of the feelers
+    // waited on the scalar stores).
     for i in 0..K {
         let spec = lit.spec & (1 << i) != 0;
-        let (fd, fs) = if spec {
-            if ndl[i] <= 0.0 {
-                (0.0, 0.0)
-            } else {
-                (ndl[i], if rdv[i] > 0.0 { pw[i] } else { 0.0 })
-            }
-        } else {
-            (ndl[i].max(0.0), 0.0)
-        };
-        (out.fd[i], out.fs[i], out.scale[i]) = (fd, fs, scale[i]);
+        // With a specular term (0, 0) where n·l ≤ 0 (`phong_factors`); without, max(n·l, 0).
+        let back = ndl[i] <= 0.0;
+        let fd_spec = if back { 0.0 } else { ndl[i] };
+        let fs_spec = if !back & (rdv[i] > 0.0) { pw[i] } else { 0.0 };
+        out.fd[i] = if spec { fd_spec } else { ndl[i].max(0.0) };
+        out.fs[i] = if spec { fs_spec } else { 0.0 };
+        out.scale[i] = scale[i];
+        out.dist[i] = dist[i];
+    }
+    for i in 0..K {
         // The origin pushed off the surface (`offset_origin_err`).
         let (px, py, pz) = (lit.p[0][i], lit.p[1][i], lit.p[2][i]);
         let pa = fp::greater(fp::greater(px.abs(), py.abs()), pz.abs());
@@ -1115,10 +1128,13 @@ fn feelers_lanes(lit: &Lit, src: Source, out: &mut Feelers) {
         out.rays.o[1][i] = if below { py - oy } else { py + oy };
         out.rays.o[2][i] = if below { pz - oz } else { pz + oz };
         (out.rays.d[0][i], out.rays.d[1][i], out.rays.d[2][i]) = (lx, ly, lz);
-        out.dist[i] = dist[i];
-        let leaves = lit.out_n[0][i] * lx + lit.out_n[1][i] * ly + lit.out_n[2][i] * lz > 0.0;
-        out.skip_own |= Mask::from((lit.flat & (1 << i) != 0) | ((lit.convex & (1 << i) != 0) & leaves)) << i;
     }
+    let mut skip_own: Mask = 0;
+    for i in 0..K {
+        let leaves = lit.out_n[0][i] * l[0][i] + lit.out_n[1][i] * l[1][i] + lit.out_n[2][i] * l[2][i] > 0.0;
+        skip_own |= Mask::from((lit.flat & (1 << i) != 0) | ((lit.convex & (1 << i) != 0) & leaves)) << i;
+    }
+    out.skip_own = skip_own;
 }
 
 isa_dispatch! {
@@ -1138,32 +1154,30 @@ impl Packets {
 /// `width`×`height` image, the same operations in the same order (`View::to_world`,
 /// glam's `normalize`: the vector times 1/‖v‖).
 #[inline(always)]
-fn pinhole_lanes(cam: &Pinhole, x: &[f64; K], y: &[f64; K], width: u32, height: u32, out: &mut [Ray; K]) {
+fn pinhole_lanes(cam: &Pinhole, x: &[f64; K], y: &[f64; K], width: u32, height: u32, out: &mut Soa) {
     let (w, h) = (width as f64, height as f64);
     let aspect = w / h;
     let (r, up, f) = (cam.view.right.to_array(), cam.view.up.to_array(), cam.view.forward.to_array());
-    let mut d = [[0.0; K]; 3];
+    let eye = cam.view.eye.to_array();
     for i in 0..K {
         let u = (2.0 * x[i] / w - 1.0) * cam.half_h * aspect;
         let v = (1.0 - 2.0 * y[i] / h) * cam.half_h;
         let (dx, dy, dz) =
             (r[0] * u + up[0] * v + f[0] * 1.0, r[1] * u + up[1] * v + f[1] * 1.0, r[2] * u + up[2] * v + f[2] * 1.0);
         let k = 1.0 / (dx * dx + dy * dy + dz * dz).sqrt();
-        (d[0][i], d[1][i], d[2][i]) = (dx * k, dy * k, dz * k);
-    }
-    for (i, ray) in out.iter_mut().enumerate() {
-        *ray = Ray::new(cam.view.eye, Vec3::new(d[0][i], d[1][i], d[2][i]));
+        (out.d[0][i], out.d[1][i], out.d[2][i]) = (dx * k, dy * k, dz * k);
+        (out.o[0][i], out.o[1][i], out.o[2][i]) = (eye[0], eye[1], eye[2]);
     }
 }
 
 isa_dispatch! {
     /// `pinhole_lanes` in the machine's version.
-    fn pinhole_isa(cam: &Pinhole, x: &[f64; K], y: &[f64; K], width: u32, height: u32, out: &mut [Ray; K]) = pinhole_lanes;
+    fn pinhole_isa(cam: &Pinhole, x: &[f64; K], y: &[f64; K], width: u32, height: u32, out: &mut Soa) = pinhole_lanes;
 }
 
 impl Packets {
     /// The pinhole camera's rays through (x[i], y[i]), every lane: `Pinhole::ray` each.
-    pub fn pinhole_rays(&self, cam: &Pinhole, x: &[f64; K], y: &[f64; K], width: u32, height: u32, out: &mut [Ray; K]) {
+    pub fn pinhole_rays(&self, cam: &Pinhole, x: &[f64; K], y: &[f64; K], width: u32, height: u32, out: &mut Soa) {
         pinhole_isa(self.isa, cam, x, y, width, height, out)
     }
 }
@@ -1300,7 +1314,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         &mut self,
         pk: &Packets,
         levels: &mut Levels<L>,
-        rays: &[Ray; K],
+        rays: &Soa,
         mask: u32,
         wls: &[SampledWavelengths<L>; K],
         out: &mut [SampledSpectrum<L>; K],
@@ -1308,8 +1322,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         let weight = [SampledSpectrum::splat(1.0); K];
         let media = [MediumStack::default(); K];
         let skip = [u32::MAX; K];
-        let rays = Soa::new(rays, mask);
-        self.trace_packet(pk, levels, &rays, mask, wls, RayKind::Primary, 0, &weight, &media, &skip, out);
+        self.trace_packet(pk, levels, rays, mask, wls, RayKind::Primary, 0, &weight, &media, &skip, out);
     }
 
     /// `trace` for the rays of lanes `mask`, lane i with its weight, media and skipped
