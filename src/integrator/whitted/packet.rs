@@ -8,8 +8,12 @@
 //! pixel); its reflected and refracted rays form the child packets, whatever object each
 //! lane hit, so the lanes stay together as deep as their trees do. The kernels test every
 //! object of the scene for every lane, in the order the scene's own search tests them, so
-//! each lane finds exactly the hit, the face and the occluder its one-ray query would;
-//! the shading is each lane's own, the same operations on the same values as
+//! each lane finds exactly the hit, the face and the occluder its one-ray query would.
+//! A packet keeps its rays (`Soa`) and its hits' surface records (`Geo`) by lane, so the
+//! shading's geometry is lane-wise kernels as well (the surface records of spheres,
+//! planes and boxes, the side normals and directions, the feelers, the reflected and
+//! refracted rays with their Fresnel terms); what depends on a lane's own spectra is
+//! found lane by lane. Every step does the same operations on the same values as
 //! `Whitted::shade`, so a render is the same bits with packets or without
 //! (`render::tests`). Lanes whose path the packet does not follow (a refracted ray of part
 //! of a colour's channels, a feeler where shadows pass through transparent objects, the
@@ -86,15 +90,14 @@ enum Isa {
 pub struct Packets {
     /// (object, kernel), in the order the scene's search tests the objects.
     kernels: Vec<(u32, Kernel)>,
-    /// The kernels of `surfaces_lanes`, of every object a kernel covers (`ObjInfo::kernel`).
-    shapes: Vec<Kernel>,
     isa: Isa,
     /// No kernels: the scene's one-ray queries answer every lane.
     scalar: bool,
-    /// Per material, what the shading decides from it alone (`MatInfo`).
+    /// Per material, what the shading decides from it alone (`MatInfo`). Nothing is kept
+    /// per object: what a hit needs of its object is read from the object itself, which
+    /// its intersection test has just brought into the cache (a table per object, read
+    /// at every hit, made the sphereflake of 597,871 spheres trace 1.6 times as long).
     mats: Vec<MatInfo>,
-    /// Per object, what the feelers and the interfaces read of it (`ObjInfo`).
-    objs: Vec<ObjInfo>,
 }
 
 /// What the packets' shading decides from a material alone, found once per render
@@ -113,22 +116,12 @@ struct MatInfo {
     /// Reflected or refracted rays (`Material::is_reflective`, `is_transparent`).
     branches: bool,
     transparent: bool,
-}
-
-/// What the packets read of an object.
-#[derive(Clone, Copy, Debug)]
-struct ObjInfo {
-    /// Its rule of `Scene::never_returns`.
-    leaving: Leaving,
-    /// Its material's index at the d line (`Whitted::ior_of`'s value: no index of a
-    /// packet scene is dispersive).
+    /// The index at the d line (`Whitted::ior_of`'s value: no index of a packet scene is
+    /// dispersive).
     n_d: f64,
-    /// Its material, and whether that is textured (`surface_with`'s `want_uv`).
-    material: u32,
+    /// A textured diffuse colour (`surface_with`'s `want_uv`).
     textured: bool,
-    /// Its kernel (an index into `Packets::shapes`), or `u32::MAX`.
-    kernel: u32,
-    /// Its material absorbs (`Whitted::absorbed` attenuates inside it).
+    /// An absorbing interior (`Whitted::absorbed` attenuates inside it).
     absorbs: bool,
 }
 
@@ -141,6 +134,9 @@ impl MatInfo {
             dark: m.ambient.is_zero() && m.emission.is_zero(),
             branches: m.is_reflective() || m.is_transparent(),
             transparent: m.is_transparent(),
+            n_d: m.ior.n(crate::optics::ior::LAMBDA_D_NM),
+            textured: m.diffuse.is_textured(),
+            absorbs: m.absorption.is_some(),
         }
     }
 }
@@ -266,36 +262,11 @@ impl Packets {
         // one-ray shadow walk anyway, and the packet does not pay (the peers' undispersed
         // glass: 1.025 times the time in spectral mode).
         let mats: Vec<MatInfo> = scene.materials.iter().map(MatInfo::of).collect();
-        let mut objs: Vec<ObjInfo> = (0..scene.objects.len())
-            .map(|i| {
-                let material = scene.objects[i].material;
-                let m = &scene.materials[material as usize];
-                ObjInfo {
-                    leaving: scene.leaving(i as u32),
-                    n_d: m.ior.n(crate::optics::ior::LAMBDA_D_NM),
-                    material,
-                    textured: m.diffuse.is_textured(),
-                    kernel: u32::MAX,
-                    absorbs: m.absorption.is_some(),
-                }
-            })
-            .collect();
-        // The surface records' kernels, of every object they cover (the kernels of
-        // `surfaces_lanes` need only the shape), in scenes with a BVH too.
-        let mut shapes = Vec::new();
-        for (i, o) in objs.iter_mut().enumerate() {
-            if let Some(k) = Self::kernel_of(scene, i) {
-                o.kernel = shapes.len() as u32;
-                shapes.push(k);
-            }
-        }
         let scalar = (!scene.transparent_shadows()).then(|| Packets {
             kernels: Vec::new(),
-            shapes: shapes.clone(),
             isa: Isa::detect(),
             scalar: true,
             mats: mats.clone(),
-            objs: objs.clone(),
         });
         if !scene.bvh.is_flat() {
             return scalar;
@@ -310,7 +281,7 @@ impl Packets {
                 _ => return scalar,
             }
         }
-        Some(Packets { kernels, shapes, isa: Isa::detect(), scalar: false, mats, objs })
+        Some(Packets { kernels, isa: Isa::detect(), scalar: false, mats })
     }
 
     /// Object `i` as the kernels test it: an untransformed sphere or plane, or a box under
@@ -345,18 +316,19 @@ impl Packets {
     }
 
     /// `Whitted::interface` where no index is dispersive (`Packets::new`), from the
-    /// per-object indices: the one value every lane of n1 and of n2 holds, and the media
+    /// materials' indices: the one value every lane of n1 and of n2 holds, and the media
     /// stack beyond the surface of `object` (met from outside if `entering`), for a ray in
     /// `media`. Through `interface` with the packet's lane 0 instead, whitted1980
     /// (160×120) took 249.8 M instructions against 247.3 M in RGB mode and 320.5 M against
     /// 318.3 M in spectral mode.
     #[inline]
-    fn interface(&self, object: u32, entering: bool, media: MediumStack) -> (f64, f64, MediumStack) {
+    fn interface(&self, scene: &Scene, object: u32, entering: bool, media: MediumStack) -> (f64, f64, MediumStack) {
+        let n_of_object = |o: u32| self.mats[scene.objects[o as usize].material as usize].n_d;
         let n_of = |stack: &MediumStack| match stack.top() {
             None => 1.0,
-            Some(o) => self.objs[o as usize].n_d,
+            Some(o) => n_of_object(o),
         };
-        let nm = self.objs[object as usize].n_d;
+        let nm = n_of_object(object);
         if entering {
             (n_of(&media), nm, media.entered(object))
         } else {
@@ -369,14 +341,24 @@ impl Packets {
     /// `geo` by `surfaces_isa` if its kernel covers the object (an untextured sphere, a
     /// plane, a box); false, and nothing written, if not.
     #[inline]
-    fn surfaces(&self, obj: u32, rays: &Soa, mask: Mask, hits: &[Option<SceneHit>; K], geo: &mut Geo) -> bool {
-        let o = &self.objs[obj as usize];
-        let Some(k) = self.shapes.get(o.kernel as usize) else {
-            return false;
+    fn surfaces(
+        &self,
+        scene: &Scene,
+        obj: u32,
+        rays: &Soa,
+        mask: Mask,
+        hits: &[Option<SceneHit>; K],
+        geo: &mut Geo,
+    ) -> bool {
+        let o = &scene.objects[obj as usize];
+        let k = match (&o.shape, &o.transform) {
+            (Shape::Sphere(s), None) if !self.mats[o.material as usize].textured => {
+                Surf::Sphere { c: s.center.to_array(), r: s.radius }
+            }
+            (Shape::Plane(p), None) => Surf::Plane { n: p.normal.to_array() },
+            (Shape::Box(b), t) => Surf::Box { b, m: t.as_deref() },
+            _ => return false,
         };
-        if o.textured && matches!(k, Kernel::Sphere { .. }) {
-            return false;
-        }
         surfaces_isa(self.isa, k, (obj, o.material), rays, mask, hits, geo);
         true
     }
@@ -654,6 +636,15 @@ fn aabox(
     (hit, out, face)
 }
 
+/// An object as `surfaces_lanes` reads it: an untransformed sphere or plane, or a box
+/// (in object space under `m`, if transformed).
+#[derive(Clone, Copy)]
+enum Surf<'a> {
+    Sphere { c: [f64; 3], r: f64 },
+    Plane { n: [f64; 3] },
+    Box { b: &'a AaBox, m: Option<&'a Transform> },
+}
+
 /// Per lane of `mask`, into `geo`, the surface record `Scene::surface_into` writes for
 /// the hit `hits[i]` of ray `rays[i]` on object `obj` (kernel `k`, material `material`),
 /// the same operations in the same order: `Ray::at`, glam's `normalize` (the vector times
@@ -662,7 +653,7 @@ fn aabox(
 /// spheres out).
 #[inline(always)]
 fn surfaces_lanes(
-    k: &Kernel,
+    k: Surf<'_>,
     (obj, material): (u32, u32),
     s: &Soa,
     mask: Mask,
@@ -680,7 +671,7 @@ fn surfaces_lanes(
     let mut n = [[0.0; K]; 3];
     let mut uv = [[0.0; K]; 2];
     match k {
-        Kernel::Sphere { c, r } => {
+        Surf::Sphere { c, r } => {
             for i in 0..K {
                 let (px, py, pz) =
                     (s.o[0][i] + s.d[0][i] * t[i], s.o[1][i] + s.d[1][i] * t[i], s.o[2][i] + s.d[2][i] * t[i]);
@@ -690,10 +681,10 @@ fn surfaces_lanes(
                 (n[0][i], n[1][i], n[2][i]) = (qx * inv, qy * inv, qz * inv);
             }
         }
-        Kernel::Plane { n: pn, .. } => {
+        Surf::Plane { n: pn } => {
             // `Plane::surface`: u = x and v = z on the y-up floor, else along its frame.
-            let y_up = Vec3::from_array(*pn) == Vec3::Y;
-            let f = crate::math::Frame::from_normal(Vec3::from_array(*pn));
+            let y_up = Vec3::from_array(pn) == Vec3::Y;
+            let f = crate::math::Frame::from_normal(Vec3::from_array(pn));
             let (fs, ft) = (f.s.to_array(), f.t.to_array());
             for i in 0..K {
                 let (px, py, pz) =
@@ -708,7 +699,7 @@ fn surfaces_lanes(
                 }
             }
         }
-        Kernel::Box { b, to_object, .. } => {
+        Surf::Box { b, m: to_object } => {
             let local = match to_object {
                 Some(m) => to_object_space(m, s),
                 None => *s,
@@ -782,7 +773,7 @@ fn surfaces_lanes(
 
 isa_dispatch! {
     /// `surfaces_lanes` in the machine's version.
-    fn surfaces_isa(k: &Kernel, id: (u32, u32), rays: &Soa, mask: Mask, hits: &[Option<SceneHit>; K], geo: &mut Geo) = surfaces_lanes;
+    fn surfaces_isa(k: Surf<'_>, id: (u32, u32), rays: &Soa, mask: Mask, hits: &[Option<SceneHit>; K], geo: &mut Geo) = surfaces_lanes;
 }
 
 /// The surface records of a level's hits by lane (structure of arrays): per lane what
@@ -1371,7 +1362,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                 same |= Mask::from(lv.hits[i].as_ref().is_some_and(|h| h.object == obj)) << i;
             }
             rest &= !same;
-            if pk.surfaces(obj, rays, same, &lv.hits, &mut lv.geo) {
+            if pk.surfaces(scene, obj, rays, same, &lv.hits, &mut lv.geo) {
                 continue;
             }
             let mut si = SurfaceInteraction::default();
@@ -1386,7 +1377,8 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             self.shade_packet(pk, levels, lv, rays, group, wls, depth, weight, media);
             for i in lanes(u64::from(group)) {
                 // `absorbed` only inside an absorbing medium (else it returns l as it is).
-                let absorbs = media[i].top().is_some_and(|o| pk.objs[o as usize].absorbs);
+                let absorbs =
+                    media[i].top().is_some_and(|o| pk.mats[scene.objects[o as usize].material as usize].absorbs);
                 let l = if absorbs {
                     self.absorbed(lv.l[i], &rays.ray(i), lv.geo.t[i], &media[i], &wls[i])
                 } else {
@@ -1513,7 +1505,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         for i in lanes(u64::from(phong)) {
             let mat = lv.geo.material[i] as usize;
             let m = &scene.materials[mat];
-            match pk.objs[lv.geo.object[i] as usize].leaving {
+            match scene.leaving(lv.geo.object[i]) {
                 Leaving::Flat => lit.flat |= 1 << i,
                 Leaving::Convex => lit.convex |= 1 << i,
                 Leaving::Other => {}
@@ -1558,10 +1550,10 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             let g = &lv.geo;
             if pk.mats[g.material[i] as usize].transparent {
                 let entering = g.entering & (1 << i) != 0;
-                (lv.br.n1[i], lv.br.n2[i], lv.tmedia[i]) = pk.interface(g.object[i], entering, media[i]);
+                (lv.br.n1[i], lv.br.n2[i], lv.tmedia[i]) = pk.interface(scene, g.object[i], entering, media[i]);
                 transparent |= 1 << i;
             }
-            match pk.objs[g.object[i] as usize].leaving {
+            match scene.leaving(g.object[i]) {
                 Leaving::Flat => flat |= 1 << i,
                 Leaving::Convex => convex |= 1 << i,
                 Leaving::Other => {}
@@ -1792,7 +1784,7 @@ transform = [{ scale = [1.0, 2.0, 0.5] }, { rotate = [0, 1, 0, 30] }, { translat
                         lanes(u64::from(rest)).filter(|&i| hits[i].unwrap().object == obj).fold(0, |m, i| m | 1 << i);
                     rest &= !same;
                     // Only the textured sphere is not covered; this scene has none.
-                    assert!(pk.surfaces(obj, &Soa::new(&rays, mask), same, &hits, &mut geo), "object {obj}");
+                    assert!(pk.surfaces(&scene, obj, &Soa::new(&rays, mask), same, &hits, &mut geo), "object {obj}");
                     for i in lanes(u64::from(same)) {
                         scene.surface_into(&rays[i], hits[i].as_ref().unwrap(), &mut want[i]);
                         let got = geo.get(i);
@@ -1819,7 +1811,7 @@ transform = [{ scale = [1.0, 2.0, 0.5] }, { rotate = [0, 1, 0, 30] }, { translat
                 for i in lanes(u64::from(mask)).filter(|&i| hits[i].is_some()) {
                     let w = &want[i];
                     (br.n1[i], br.n2[i]) = if w.entering { (1.0, 1.5) } else { (1.5, 1.0) };
-                    match pk.objs[w.object as usize].leaving {
+                    match scene.leaving(w.object) {
                         Leaving::Flat => br.flat |= 1 << i,
                         Leaving::Convex => br.convex |= 1 << i,
                         Leaving::Other => {}
