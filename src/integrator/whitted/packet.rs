@@ -96,7 +96,7 @@ pub struct Packets {
     /// Per material, what the shading decides from it alone (`MatInfo`). Nothing is kept
     /// per object: what a hit needs of its object is read from the object itself, which
     /// its intersection test has just brought into the cache (a table per object, read
-    /// at every hit, made the sphereflake of 597,871 spheres trace 1.6 times as long).
+    /// at every hit, made the sphereflake of 597,871 spheres trace 1.37 times as long).
     mats: Vec<MatInfo>,
 }
 
