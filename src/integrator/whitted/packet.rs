@@ -273,23 +273,22 @@ impl Packets {
         }
         let mut kernels = Vec::new();
         for &i in scene.bvh.always_tested() {
-            match Self::kernel_of(scene, i as usize) {
-                Some(k @ (Kernel::Plane { .. } | Kernel::Box { .. })) => kernels.push((i, k)),
-                Some(k @ Kernel::Sphere { .. }) if matches!(&scene.objects[i as usize].shape, Shape::Sphere(s) if s.algorithm == SphereAlgorithm::Geometric) => {
-                    kernels.push((i, k))
-                }
-                _ => return scalar,
-            }
+            let Some(k) = Self::kernel_of(scene, i as usize) else {
+                return scalar;
+            };
+            kernels.push((i, k));
         }
         Some(Packets { kernels, isa: Isa::detect(), scalar: false, mats })
     }
 
-    /// Object `i` as the kernels test it: an untransformed sphere or plane, or a box under
-    /// any transform; `None` for the other shapes.
+    /// Object `i` as the kernels test it: an untransformed sphere (geometric test) or
+    /// plane, or a box under any transform; `None` for the other shapes.
     fn kernel_of(scene: &Scene, i: usize) -> Option<Kernel> {
         let o = &scene.objects[i];
         Some(match (&o.shape, &o.transform) {
-            (Shape::Sphere(s), None) => Kernel::Sphere { c: s.center.to_array(), r: s.radius },
+            (Shape::Sphere(s), None) if s.algorithm == SphereAlgorithm::Geometric => {
+                Kernel::Sphere { c: s.center.to_array(), r: s.radius }
+            }
             (Shape::Plane(p), None) => Kernel::Plane { n: p.normal.to_array(), offset: p.offset },
             (Shape::Box(b), t) => Kernel::Box {
                 b: *b,
@@ -359,7 +358,7 @@ impl Packets {
             (Shape::Box(b), t) => Surf::Box { b, m: t.as_deref() },
             _ => return false,
         };
-        surfaces_isa(self.isa, k, (obj, o.material), rays, mask, hits, geo);
+        surfaces_isa(self.isa, k, (obj, o.material, scene.leaving(obj)), rays, mask, hits, geo);
         true
     }
 
@@ -649,12 +648,12 @@ enum Surf<'a> {
 /// the hit `hits[i]` of ray `rays[i]` on object `obj` (kernel `k`, material `material`),
 /// the same operations in the same order: `Ray::at`, glam's `normalize` (the vector times
 /// 1/‖v‖), `transform_point3` and `mul_vec3` (((x·X + y·Y) + z·Z) + T), and the shapes'
-/// `surface` (the sphere's without texture coordinates: `surfaces_cover` keeps textured
-/// spheres out).
+/// `surface` (the sphere's without texture coordinates: `Packets::surfaces` keeps textured
+/// spheres out), and the object's rule of `Scene::never_returns` (`leaving`).
 #[inline(always)]
 fn surfaces_lanes(
     k: Surf<'_>,
-    (obj, material): (u32, u32),
+    (obj, material, leaving): (u32, u32, Leaving),
     s: &Soa,
     mask: Mask,
     hits: &[Option<SceneHit>; K],
@@ -769,11 +768,12 @@ fn surfaces_lanes(
         entering |= Mask::from(e) << i;
     }
     geo.entering = (geo.entering & !mask) | (entering & mask);
+    geo.set_leaving(mask, leaving);
 }
 
 isa_dispatch! {
     /// `surfaces_lanes` in the machine's version.
-    fn surfaces_isa(k: Surf<'_>, id: (u32, u32), rays: &Soa, mask: Mask, hits: &[Option<SceneHit>; K], geo: &mut Geo) = surfaces_lanes;
+    fn surfaces_isa(k: Surf<'_>, id: (u32, u32, Leaving), rays: &Soa, mask: Mask, hits: &[Option<SceneHit>; K], geo: &mut Geo) = surfaces_lanes;
 }
 
 /// The surface records of a level's hits by lane (structure of arrays): per lane what
@@ -791,6 +791,10 @@ struct Geo {
     material: [u32; K],
     /// Lanes whose ray arrives from outside (d·n < 0).
     entering: Mask,
+    /// Lanes whose object a ray leaving it never meets again (`Scene::never_returns`):
+    /// always (`flat`) or when leaving outwards (`convex`).
+    flat: Mask,
+    convex: Mask,
 }
 
 impl Geo {
@@ -806,12 +810,26 @@ impl Geo {
             object: [u32::MAX; K],
             material: [0; K],
             entering: 0,
+            flat: 0,
+            convex: 0,
         }
     }
 
-    /// Lane `i` set to the record `si`.
+    /// The lanes of `mask` set to the rule `leaving`.
     #[inline]
-    fn set(&mut self, i: usize, si: &SurfaceInteraction) {
+    fn set_leaving(&mut self, mask: Mask, leaving: Leaving) {
+        let (flat, convex) = match leaving {
+            Leaving::Flat => (mask, 0),
+            Leaving::Convex => (0, mask),
+            Leaving::Other => (0, 0),
+        };
+        self.flat = (self.flat & !mask) | flat;
+        self.convex = (self.convex & !mask) | convex;
+    }
+
+    /// Lane `i` set to the record `si`, on an object of rule `leaving`.
+    #[inline]
+    fn set(&mut self, i: usize, si: &SurfaceInteraction, leaving: Leaving) {
         let (p, n, ns) = (si.p.to_array(), si.n.to_array(), si.shading_n.to_array());
         for a in 0..3 {
             (self.p[a][i], self.n[a][i], self.ns[a][i]) = (p[a], n[a], ns[a]);
@@ -819,6 +837,7 @@ impl Geo {
         (self.t[i], self.p_err[i], self.uv[0][i], self.uv[1][i]) = (si.t, si.p_err, si.uv[0], si.uv[1]);
         (self.object[i], self.material[i]) = (si.object, si.material);
         self.entering = (self.entering & !(1 << i)) | (Mask::from(si.entering) << i);
+        self.set_leaving(1 << i, leaving);
     }
 
     /// The record of lane `i`.
@@ -841,8 +860,8 @@ impl Geo {
 
 /// The start of `Whitted::shade` for every lane: the normals on the ray's side (the
 /// outward ones negated where the ray arrives from inside), the unit direction (glam's
-/// `normalize`) and the direction to the viewer, into `lit` with the points and outward
-/// normals the feelers read, and the unit directions into `dv`.
+/// `normalize`) and the direction to the viewer, into `lit`, and the unit directions into
+/// `dv`.
 #[inline(always)]
 fn prepare_lanes(rays: &Soa, geo: &Geo, lit: &mut Lit, dv: &mut [[f64; K]; 3]) {
     let d = &rays.d;
@@ -855,10 +874,7 @@ fn prepare_lanes(rays: &Soa, geo: &Geo, lit: &mut Lit, dv: &mut [[f64; K]; 3]) {
             lit.v[a][i] = -u;
             lit.n[a][i] = if e { geo.n[a][i] } else { -geo.n[a][i] };
             lit.ns[a][i] = if e { geo.ns[a][i] } else { -geo.ns[a][i] };
-            lit.p[a][i] = geo.p[a][i];
-            lit.out_n[a][i] = geo.n[a][i];
         }
-        lit.p_err[i] = geo.p_err[i];
     }
 }
 
@@ -883,10 +899,7 @@ struct Branch {
     dr: [[f64; K]; 3],
     or: [[f64; K]; 3],
     ot: [[f64; K]; 3],
-    /// Lanes whose object `flat` or `convex` (`Scene::never_returns`), and the lanes whose
-    /// reflected and refracted rays then skip it.
-    flat: Mask,
-    convex: Mask,
+    /// The lanes whose reflected and refracted rays skip their object (`never_returns`).
     skip_r: Mask,
     skip_t: Mask,
 }
@@ -948,7 +961,7 @@ fn branch_lanes(geo: &Geo, n: &[[f64; K]; 3], d: &[[f64; K]; 3], b: &mut Branch)
         let (ox, oy, oz) = (geo.n[0][i], geo.n[1][i], geo.n[2][i]);
         let out_r = ox * r[0] + oy * r[1] + oz * r[2] > 0.0;
         let out_t = ox * t[0] + oy * t[1] + oz * t[2] > 0.0;
-        let (flat, convex) = (b.flat & (1 << i) != 0, b.convex & (1 << i) != 0);
+        let (flat, convex) = (geo.flat & (1 << i) != 0, geo.convex & (1 << i) != 0);
         skip_r |= Mask::from(flat | (convex & out_r)) << i;
         skip_t |= Mask::from(flat | (convex & out_t)) << i;
         for a in 0..3 {
@@ -986,22 +999,15 @@ impl Source {
     }
 }
 
-/// The Phong lanes of a packet's hits, by lane, as the feeler kernel reads them.
+/// The Phong lanes of a packet's hits, by lane, as the feeler kernel reads them beside
+/// their surface records (`Geo`).
 struct Lit {
     /// Lanes lit by a Phong term (diffuse or specular colour).
     lanes: Mask,
-    /// Hit points and their error bounds.
-    p: [[f64; K]; 3],
-    p_err: [f64; K],
     /// Geometric and shading normals on the ray's side, and the direction to the viewer.
     n: [[f64; K]; 3],
     ns: [[f64; K]; 3],
     v: [[f64; K]; 3],
-    /// The outward normal, and the lanes whose object a ray leaving it never meets again
-    /// (`Scene::never_returns`): always (`flat`) or when leaving outwards (`convex`).
-    out_n: [[f64; K]; 3],
-    flat: Mask,
-    convex: Mask,
     /// Lanes with a specular term, the whole exponents of those that have one
     /// (`fp::whole_up_to`), and the others' shininess (`powf`).
     spec: Mask,
@@ -1033,14 +1039,14 @@ struct Feelers {
 /// `never_returns`, the same operations in the same order. The contribution itself and the
 /// feeler cut are found per lane from its spectra (`Whitted::shade_packet`).
 #[inline(always)]
-fn feelers_lanes(lit: &Lit, src: Source, out: &mut Feelers) {
+fn feelers_lanes(lit: &Lit, geo: &Geo, src: Source, out: &mut Feelers) {
     let mut l = [[0.0; K]; 3];
     let mut dist = [0.0; K];
     let mut scale = [0.0; K];
     match src {
         Source::Point { pos, inverse_square } => {
             for i in 0..K {
-                let (dx, dy, dz) = (pos[0] - lit.p[0][i], pos[1] - lit.p[1][i], pos[2] - lit.p[2][i]);
+                let (dx, dy, dz) = (pos[0] - geo.p[0][i], pos[1] - geo.p[1][i], pos[2] - geo.p[2][i]);
                 let dist2 = dx * dx + dy * dy + dz * dz;
                 let d = dist2.sqrt();
                 scale[i] = if inverse_square { 1.0 / dist2 } else { 1.0 };
@@ -1108,36 +1114,30 @@ fn feelers_lanes(lit: &Lit, src: Source, out: &mut Feelers) {
     }
     for i in 0..K {
         // The origin pushed off the surface (`offset_origin_err`).
-        let (px, py, pz) = (lit.p[0][i], lit.p[1][i], lit.p[2][i]);
-        let pa = fp::greater(fp::greater(px.abs(), py.abs()), pz.abs());
-        let so = (fp::ORIGIN_OFFSET_REL * (1.0 + pa)).max(fp::P_ERR_OFFSET_FACTOR * lit.p_err[i]);
-        let (nx, ny, nz) = (lit.n[0][i], lit.n[1][i], lit.n[2][i]);
-        let (ox, oy, oz) = (nx * so, ny * so, nz * so);
-        let (lx, ly, lz) = (l[0][i], l[1][i], l[2][i]);
-        let below = lx * nx + ly * ny + lz * nz < 0.0;
-        out.rays.o[0][i] = if below { px - ox } else { px + ox };
-        out.rays.o[1][i] = if below { py - oy } else { py + oy };
-        out.rays.o[2][i] = if below { pz - oz } else { pz + oz };
-        (out.rays.d[0][i], out.rays.d[1][i], out.rays.d[2][i]) = (lx, ly, lz);
+        let dir = [l[0][i], l[1][i], l[2][i]];
+        let o = spawn_lane(geo, &lit.n, dir, i);
+        for a in 0..3 {
+            (out.rays.o[a][i], out.rays.d[a][i]) = (o[a], dir[a]);
+        }
     }
     let mut skip_own: Mask = 0;
     for i in 0..K {
-        let leaves = lit.out_n[0][i] * l[0][i] + lit.out_n[1][i] * l[1][i] + lit.out_n[2][i] * l[2][i] > 0.0;
-        skip_own |= Mask::from((lit.flat & (1 << i) != 0) | ((lit.convex & (1 << i) != 0) & leaves)) << i;
+        let leaves = geo.n[0][i] * l[0][i] + geo.n[1][i] * l[1][i] + geo.n[2][i] * l[2][i] > 0.0;
+        skip_own |= Mask::from((geo.flat & (1 << i) != 0) | ((geo.convex & (1 << i) != 0) & leaves)) << i;
     }
     out.skip_own = skip_own;
 }
 
 isa_dispatch! {
     /// `feelers_lanes` in the machine's version.
-    fn feelers_isa(lit: &Lit, src: Source, out: &mut Feelers) = feelers_lanes;
+    fn feelers_isa(lit: &Lit, geo: &Geo, src: Source, out: &mut Feelers) = feelers_lanes;
 }
 
 impl Packets {
     /// `feelers_lanes`, in the machine's compiled version.
     #[inline]
-    fn feelers(&self, lit: &Lit, src: Source, out: &mut Feelers) {
-        feelers_isa(self.isa, lit, src, out)
+    fn feelers(&self, lit: &Lit, geo: &Geo, src: Source, out: &mut Feelers) {
+        feelers_isa(self.isa, lit, geo, src, out)
     }
 }
 
@@ -1222,27 +1222,11 @@ impl<const L: usize> Level<L> {
                 dr: z3,
                 or: z3,
                 ot: z3,
-                flat: 0,
-                convex: 0,
                 skip_r: 0,
                 skip_t: 0,
             },
             cdv: z,
-            lit: Lit {
-                lanes: 0,
-                p: z3,
-                p_err: [0.0; K],
-                n: z3,
-                ns: z3,
-                v: z3,
-                out_n: z3,
-                flat: 0,
-                convex: 0,
-                spec: 0,
-                whole: [0; K],
-                powf: 0,
-                shininess: [0.0; K],
-            },
+            lit: Lit { lanes: 0, n: z3, ns: z3, v: z3, spec: 0, whole: [0; K], powf: 0, shininess: [0.0; K] },
             ksv: z,
             f: Feelers {
                 front: 0,
@@ -1369,7 +1353,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             for i in lanes(u64::from(same)) {
                 if let Some(sh) = &lv.hits[i] {
                     scene.surface_into(&rays.ray(i), sh, &mut si);
-                    lv.geo.set(i, &si);
+                    lv.geo.set(i, &si, scene.leaving(obj));
                 }
             }
         }
@@ -1424,7 +1408,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                 if light.emission().is_zero() {
                     continue;
                 }
-                pk.feelers(&lv.lit, Source::of(light), &mut lv.f);
+                pk.feelers(&lv.lit, &lv.geo, Source::of(light), &mut lv.f);
                 // The unblocked contribution of each lit lane and the feeler cut, channel
                 // by channel from the lane's own spectra (the light's emission at its
                 // wavelengths, once for all lanes in RGB mode).
@@ -1500,16 +1484,11 @@ impl<S: RayTreeSink> Whitted<'_, S> {
     fn lit<const L: usize>(&self, pk: &Packets, phong: Mask, lv: &mut Level<L>, wls: &[SampledWavelengths<L>; K]) {
         let scene = self.scene;
         let lit = &mut lv.lit;
-        (lit.lanes, lit.flat, lit.convex, lit.spec, lit.powf) = (phong, 0, 0, 0, 0);
+        (lit.lanes, lit.spec, lit.powf) = (phong, 0, 0);
         lit.whole = [0; K];
         for i in lanes(u64::from(phong)) {
             let mat = lv.geo.material[i] as usize;
             let m = &scene.materials[mat];
-            match scene.leaving(lv.geo.object[i]) {
-                Leaving::Flat => lit.flat |= 1 << i,
-                Leaving::Convex => lit.convex |= 1 << i,
-                Leaving::Other => {}
-            }
             lv.ksv[i] = m.specular.sample(&wls[i]);
             let mi = &pk.mats[mat];
             if mi.spec {
@@ -1542,10 +1521,10 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         media: &[MediumStack; K],
     ) {
         let scene = self.scene;
-        // Per lane, what the lane kernel reads: both sides' indices and the media beyond
-        // (no index is dispersive, `Packets::new`: each side is one value in every lane;
-        // a mirror needs neither), and the object's rule of `never_returns`.
-        let (mut transparent, mut flat, mut convex): (Mask, Mask, Mask) = (0, 0, 0);
+        // Per lane, what the lane kernel reads besides the surface records: both sides'
+        // indices and the media beyond (no index is dispersive, `Packets::new`: each side
+        // is one value in every lane; a mirror needs neither).
+        let mut transparent: Mask = 0;
         for i in lanes(u64::from(branching)) {
             let g = &lv.geo;
             if pk.mats[g.material[i] as usize].transparent {
@@ -1553,13 +1532,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                 (lv.br.n1[i], lv.br.n2[i], lv.tmedia[i]) = pk.interface(scene, g.object[i], entering, media[i]);
                 transparent |= 1 << i;
             }
-            match scene.leaving(g.object[i]) {
-                Leaving::Flat => flat |= 1 << i,
-                Leaving::Convex => convex |= 1 << i,
-                Leaving::Other => {}
-            }
         }
-        (lv.br.flat, lv.br.convex) = (flat, convex);
         branch_isa(pk.isa, &lv.geo, &lv.lit.n, &lv.dv, &mut lv.br);
         // The reflected rays of every lane (those not traced are ignored, as the kernels
         // ignore the lanes outside a mask).
@@ -1811,11 +1784,6 @@ transform = [{ scale = [1.0, 2.0, 0.5] }, { rotate = [0, 1, 0, 30] }, { translat
                 for i in lanes(u64::from(mask)).filter(|&i| hits[i].is_some()) {
                     let w = &want[i];
                     (br.n1[i], br.n2[i]) = if w.entering { (1.0, 1.5) } else { (1.5, 1.0) };
-                    match scene.leaving(w.object) {
-                        Leaving::Flat => br.flat |= 1 << i,
-                        Leaving::Convex => br.convex |= 1 << i,
-                        Leaving::Other => {}
-                    }
                 }
                 branch_isa(isa, &geo, &lit.n, &dv, &mut br);
                 for i in lanes(u64::from(mask)).filter(|&i| hits[i].is_some()) {
