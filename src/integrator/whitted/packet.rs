@@ -1173,22 +1173,18 @@ impl Packets {
     }
 }
 
-/// The arrays one level of the packet recursion works in, kept from packet to packet
-/// (`Levels`): a level's frame is then a few pointers, and nothing is cleared per call.
-/// Every value a level reads for a lane it writes first for that lane; the other lanes
-/// hold what earlier packets left, which the kernels compute on and ignore.
+/// The arrays one level of the packet recursion keeps across its recursive calls, kept
+/// from packet to packet (`Levels`): a level's frame is then a few pointers, and nothing is
+/// cleared per call. Every value a level reads for a lane it writes first for that lane;
+/// the other lanes hold what earlier packets left, which the kernels compute on and ignore.
+///
+/// What a level needs only until it recurses (its hits, surface records, lights and
+/// branch directions) is in the one `Scratch` that every level shares: each level's own
+/// would make the recursion's working set larger than the first-level data cache.
 pub struct Level<const L: usize> {
-    hits: [Option<SceneHit>; K],
-    geo: Geo,
     l: [SampledSpectrum<L>; K],
-    dv: [[f64; K]; 3],
-    br: Branch,
-    cdv: [SampledSpectrum<L>; K],
-    ksv: [SampledSpectrum<L>; K],
-    lit: Lit,
-    f: Feelers,
-    unblocked: [SampledSpectrum<L>; K],
-    fskip: [u32; K],
+    /// The hits' distances (`Geo::t`), for the absorption after the recursion.
+    t: [f64; K],
     rrays: Soa,
     rw: [SampledSpectrum<L>; K],
     rskip: [u32; K],
@@ -1200,17 +1196,52 @@ pub struct Level<const L: usize> {
     tmedia: [MediumStack; K],
     kt: [SampledSpectrum<L>; K],
     lt: [SampledSpectrum<L>; K],
-    tr: [SampledSpectrum<L>; K],
+}
+
+/// The arrays a level of the packet recursion reads and writes only before it recurses,
+/// one set for all levels (`Levels`): a level's recursive calls overwrite them, and it
+/// reads none of them after its first.
+pub struct Scratch<const L: usize> {
+    hits: [Option<SceneHit>; K],
+    geo: Geo,
+    dv: [[f64; K]; 3],
+    br: Branch,
+    cdv: [SampledSpectrum<L>; K],
+    ksv: [SampledSpectrum<L>; K],
+    lit: Lit,
+    f: Feelers,
+    unblocked: [SampledSpectrum<L>; K],
+    fskip: [u32; K],
 }
 
 impl<const L: usize> Level<L> {
     fn new() -> Box<Self> {
         let z = [SampledSpectrum::zero(); K];
-        let z3 = [[0.0; K]; 3];
         Box::new(Level {
+            l: z,
+            t: [0.0; K],
+            rrays: Soa::zero(),
+            rw: z,
+            rskip: [u32::MAX; K],
+            kr: z,
+            lr: z,
+            trays: Soa::zero(),
+            tw: z,
+            tskip: [u32::MAX; K],
+            tmedia: [MediumStack::default(); K],
+            kt: z,
+            lt: z,
+        })
+    }
+}
+
+impl<const L: usize> Scratch<L> {
+    fn new() -> Box<Self> {
+        let z = [SampledSpectrum::zero(); K];
+        let z3 = [[0.0; K]; 3];
+        Box::new(Scratch {
             hits: [None; K],
             geo: Geo::zero(),
-            l: z,
             dv: z3,
             br: Branch {
                 cos_i: [0.0; K],
@@ -1239,29 +1270,21 @@ impl<const L: usize> Level<L> {
             },
             unblocked: z,
             fskip: [u32::MAX; K],
-            rrays: Soa::zero(),
-            rw: z,
-            rskip: [u32::MAX; K],
-            kr: z,
-            lr: z,
-            trays: Soa::zero(),
-            tw: z,
-            tskip: [u32::MAX; K],
-            tmedia: [MediumStack::default(); K],
-            kt: z,
-            lt: z,
-            tr: z,
         })
     }
 }
 
 /// The levels of a packet recursion, made as deep as the recursion has gone (one set per
 /// thread, kept by the render from tile to tile and reused for every packet).
-pub struct Levels<const L: usize>(Vec<Option<Box<Level<L>>>>);
+pub struct Levels<const L: usize> {
+    levels: Vec<Option<Box<Level<L>>>>,
+    /// The levels' shared `Scratch` (made on first use).
+    scratch: Option<Box<Scratch<L>>>,
+}
 
 impl<const L: usize> Default for Levels<L> {
     fn default() -> Self {
-        Levels(Vec::new())
+        Levels { levels: Vec::new(), scratch: None }
     }
 }
 
@@ -1269,16 +1292,16 @@ impl<const L: usize> Levels<L> {
     /// Level `d`, taken out for the call at that depth (made on first use).
     #[inline]
     fn take(&mut self, d: usize) -> Box<Level<L>> {
-        if self.0.len() <= d {
-            self.0.resize_with(d + 1, || None);
+        if self.levels.len() <= d {
+            self.levels.resize_with(d + 1, || None);
         }
-        self.0[d].take().unwrap_or_else(Level::new)
+        self.levels[d].take().unwrap_or_else(Level::new)
     }
 
     /// Level `d` given back.
     #[inline]
     fn put(&mut self, d: usize, level: Box<Level<L>>) {
-        self.0[d] = Some(level);
+        self.levels[d] = Some(level);
     }
 }
 
@@ -1297,7 +1320,9 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         let weight = [SampledSpectrum::splat(1.0); K];
         let media = [MediumStack::default(); K];
         let skip = [u32::MAX; K];
-        self.trace_packet(pk, levels, rays, mask, wls, RayKind::Primary, 0, &weight, &media, &skip, out);
+        let mut sc = levels.scratch.take().unwrap_or_else(Scratch::new);
+        self.trace_packet(pk, levels, &mut sc, rays, mask, wls, RayKind::Primary, 0, &weight, &media, &skip, out);
+        levels.scratch = Some(sc);
     }
 
     /// `trace` for the rays of lanes `mask`, lane i with its weight, media and skipped
@@ -1307,6 +1332,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         &mut self,
         pk: &Packets,
         levels: &mut Levels<L>,
+        sc: &mut Scratch<L>,
         rays: &Soa,
         mask: Mask,
         wls: &[SampledWavelengths<L>; K],
@@ -1322,16 +1348,16 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         let mut level = levels.take(depth as usize);
         let lv = &mut *level;
         if !pk.scalar && mask.count_ones() > SCALAR_MAX_LANES {
-            self.stats.tests += pk.nearest(rays, mask, skip, &mut lv.hits);
+            self.stats.tests += pk.nearest(rays, mask, skip, &mut sc.hits);
         } else {
             for i in lanes(u64::from(mask)) {
-                lv.hits[i] =
+                sc.hits[i] =
                     scene.intersect_from(&rays.ray(i), f64::INFINITY, media[i].top(), skip[i], &mut self.stats);
             }
         }
         let mut group: Mask = 0;
         for i in lanes(u64::from(mask)) {
-            match &lv.hits[i] {
+            match &sc.hits[i] {
                 None => out[i] = scene.settings.background.sample(&wls[i]),
                 Some(_) => group |= 1 << i,
             }
@@ -1340,34 +1366,32 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         // together, the others one by one.
         let mut rest = group;
         while rest != 0 {
-            let obj = lv.hits[rest.trailing_zeros() as usize].as_ref().map_or(u32::MAX, |h| h.object);
+            let obj = sc.hits[rest.trailing_zeros() as usize].as_ref().map_or(u32::MAX, |h| h.object);
             let mut same: Mask = 0;
             for i in lanes(u64::from(rest)) {
-                same |= Mask::from(lv.hits[i].as_ref().is_some_and(|h| h.object == obj)) << i;
+                same |= Mask::from(sc.hits[i].as_ref().is_some_and(|h| h.object == obj)) << i;
             }
             rest &= !same;
-            if pk.surfaces(scene, obj, rays, same, &lv.hits, &mut lv.geo) {
+            if pk.surfaces(scene, obj, rays, same, &sc.hits, &mut sc.geo) {
                 continue;
             }
             let mut si = SurfaceInteraction::default();
             for i in lanes(u64::from(same)) {
-                if let Some(sh) = &lv.hits[i] {
+                if let Some(sh) = &sc.hits[i] {
                     scene.surface_into(&rays.ray(i), sh, &mut si);
-                    lv.geo.set(i, &si, scene.leaving(obj));
+                    sc.geo.set(i, &si, scene.leaving(obj));
                 }
             }
         }
         if group != 0 {
-            self.shade_packet(pk, levels, lv, rays, group, wls, depth, weight, media);
+            lv.t = sc.geo.t;
+            self.shade_packet(pk, levels, lv, sc, rays, group, wls, depth, weight, media);
             for i in lanes(u64::from(group)) {
                 // `absorbed` only inside an absorbing medium (else it returns l as it is).
                 let absorbs =
                     media[i].top().is_some_and(|o| pk.mats[scene.objects[o as usize].material as usize].absorbs);
-                let l = if absorbs {
-                    self.absorbed(lv.l[i], &rays.ray(i), lv.geo.t[i], &media[i], &wls[i])
-                } else {
-                    lv.l[i]
-                };
+                let l =
+                    if absorbs { self.absorbed(lv.l[i], &rays.ray(i), lv.t[i], &media[i], &wls[i]) } else { lv.l[i] };
                 out[i] = l.map(fp::sanitize);
             }
         }
@@ -1381,6 +1405,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         pk: &Packets,
         levels: &mut Levels<L>,
         lv: &mut Level<L>,
+        sc: &mut Scratch<L>,
         rays: &Soa,
         group: Mask,
         wls: &[SampledWavelengths<L>; K],
@@ -1389,36 +1414,36 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         media: &[MediumStack; K],
     ) {
         let scene = self.scene;
-        prepare_isa(pk.isa, rays, &lv.geo, &mut lv.lit, &mut lv.dv);
+        prepare_isa(pk.isa, rays, &sc.geo, &mut sc.lit, &mut sc.dv);
         let mut phong: Mask = 0;
         for i in lanes(u64::from(group)) {
-            let (g, wl) = (&lv.geo, &wls[i]);
+            let (g, wl) = (&sc.geo, &wls[i]);
             let mat = g.material[i] as usize;
             let (m, mi) = (&scene.materials[mat], &pk.mats[mat]);
-            lv.cdv[i] = m.diffuse.at([g.uv[0][i], g.uv[1][i]]).sample(wl);
-            lv.l[i] = if mi.dark { SampledSpectrum::zero() } else { self.unlit(m, lv.cdv[i], wl) };
+            sc.cdv[i] = m.diffuse.at([g.uv[0][i], g.uv[1][i]]).sample(wl);
+            lv.l[i] = if mi.dark { SampledSpectrum::zero() } else { self.unlit(m, sc.cdv[i], wl) };
             phong |= Mask::from(mi.phong) << i;
         }
 
         // Direct light: per light, the lanes' feelers found and cast together.
         if phong != 0 {
-            self.lit(pk, phong, lv, wls);
+            self.lit(pk, phong, sc, wls);
             let uniform_wl = wls[0].mode == Mode::Rgb;
             for (li, light) in scene.lights.iter().enumerate() {
                 if light.emission().is_zero() {
                     continue;
                 }
-                pk.feelers(&lv.lit, &lv.geo, Source::of(light), &mut lv.f);
+                pk.feelers(&sc.lit, &sc.geo, Source::of(light), &mut sc.f);
                 // The unblocked contribution of each lit lane and the feeler cut, channel
                 // by channel from the lane's own spectra (the light's emission at its
                 // wavelengths, once for all lanes in RGB mode).
-                let f = &lv.f;
+                let f = &sc.f;
                 let e0 = if uniform_wl { light.emission().sample(&wls[0]) } else { SampledSpectrum::zero() };
                 let mut cast: Mask = 0;
-                for i in lanes(u64::from(lv.lit.lanes & f.front)) {
+                for i in lanes(u64::from(sc.lit.lanes & f.front)) {
                     let wl = &wls[i];
                     let e = if uniform_wl { e0 } else { light.emission().sample(wl) };
-                    let (cd, ks, w, imp) = (&lv.cdv[i].0, &lv.ksv[i].0, &weight[i].0, &wl.imp);
+                    let (cd, ks, w, imp) = (&sc.cdv[i].0, &sc.ksv[i].0, &weight[i].0, &wl.imp);
                     let (fd, fs, scale) = (f.fd[i], f.fs[i], f.scale[i]);
                     // The cut's maximum over the carrying channels; for wide packets in
                     // four partial maxima, which vectorise (the value does not depend on
@@ -1428,7 +1453,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                     // no select keeps it out (2.6 M of 329 M instructions, whitted1980).
                     debug_assert!((0..L).all(|c| (wl.mask >> c) & 1 != 0 || imp[c] == 0.0));
                     let mut mm = [0.0f64; 4];
-                    let u = &mut lv.unblocked[i].0;
+                    let u = &mut sc.unblocked[i].0;
                     let part = if L > 4 { 4 } else { 1 };
                     for c in 0..L {
                         u[c] = (cd[c] * fd + ks[c] * fs) * (e[c] * scale);
@@ -1444,23 +1469,23 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                 }
                 self.stats.shadow += u64::from(cast.count_ones());
                 for i in lanes(u64::from(cast)) {
-                    lv.fskip[i] = if lv.f.skip_own & (1 << i) != 0 { lv.geo.object[i] } else { u32::MAX };
+                    sc.fskip[i] = if sc.f.skip_own & (1 << i) != 0 { sc.geo.object[i] } else { u32::MAX };
                 }
-                let f = &lv.f;
+                let f = &sc.f;
                 if self.opts.transparent_shadows || pk.scalar || cast.count_ones() <= SCALAR_MAX_LANES {
                     for i in lanes(u64::from(cast)) {
                         let t =
-                            self.feeler_transmittance(&f.rays.ray(i), f.dist[i], &wls[i], media[i], li, lv.fskip[i]);
+                            self.feeler_transmittance(&f.rays.ray(i), f.dist[i], &wls[i], media[i], li, sc.fskip[i]);
                         // `shade`'s "not blocked": `max_in` is never NaN.
                         if t.max_in(wls[i].mask) > 0.0 {
-                            lv.l[i] += lv.unblocked[i] * t;
+                            lv.l[i] += sc.unblocked[i] * t;
                         }
                     }
                 } else {
-                    let (blocked, tests) = pk.occluded(&f.rays, cast, &f.dist, &lv.fskip);
+                    let (blocked, tests) = pk.occluded(&f.rays, cast, &f.dist, &sc.fskip);
                     self.stats.tests += tests;
                     for i in lanes(u64::from(cast & !blocked)) {
-                        lv.l[i] += lv.unblocked[i] * SampledSpectrum::splat(1.0);
+                        lv.l[i] += sc.unblocked[i] * SampledSpectrum::splat(1.0);
                     }
                 }
             }
@@ -1471,25 +1496,25 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         }
         let mut branching: Mask = 0;
         for i in lanes(u64::from(group)) {
-            branching |= Mask::from(pk.mats[lv.geo.material[i] as usize].branches) << i;
+            branching |= Mask::from(pk.mats[sc.geo.material[i] as usize].branches) << i;
         }
         if branching != 0 {
-            self.branch_packet(pk, levels, lv, branching, wls, depth, weight, media);
+            self.branch_packet(pk, levels, lv, sc, branching, wls, depth, weight, media);
         }
     }
 
-    /// The rest of the `Lit` record (`lv.lit`, after `prepare_lanes`) of lanes `phong` of
-    /// a packet's hits, and their specular colours (`lv.ksv`).
+    /// The rest of the `Lit` record (`sc.lit`, after `prepare_lanes`) of lanes `phong` of
+    /// a packet's hits, and their specular colours (`sc.ksv`).
     #[inline(always)]
-    fn lit<const L: usize>(&self, pk: &Packets, phong: Mask, lv: &mut Level<L>, wls: &[SampledWavelengths<L>; K]) {
+    fn lit<const L: usize>(&self, pk: &Packets, phong: Mask, sc: &mut Scratch<L>, wls: &[SampledWavelengths<L>; K]) {
         let scene = self.scene;
-        let lit = &mut lv.lit;
+        let lit = &mut sc.lit;
         (lit.lanes, lit.spec, lit.powf) = (phong, 0, 0);
         lit.whole = [0; K];
         for i in lanes(u64::from(phong)) {
-            let mat = lv.geo.material[i] as usize;
+            let mat = sc.geo.material[i] as usize;
             let m = &scene.materials[mat];
-            lv.ksv[i] = m.specular.sample(&wls[i]);
+            sc.ksv[i] = m.specular.sample(&wls[i]);
             let mi = &pk.mats[mat];
             if mi.spec {
                 lit.spec |= 1 << i;
@@ -1514,6 +1539,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         pk: &Packets,
         levels: &mut Levels<L>,
         lv: &mut Level<L>,
+        sc: &mut Scratch<L>,
         branching: Mask,
         wls: &[SampledWavelengths<L>; K],
         depth: u32,
@@ -1526,24 +1552,24 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         // is one value in every lane; a mirror needs neither).
         let mut transparent: Mask = 0;
         for i in lanes(u64::from(branching)) {
-            let g = &lv.geo;
+            let g = &sc.geo;
             if pk.mats[g.material[i] as usize].transparent {
                 let entering = g.entering & (1 << i) != 0;
-                (lv.br.n1[i], lv.br.n2[i], lv.tmedia[i]) = pk.interface(scene, g.object[i], entering, media[i]);
+                (sc.br.n1[i], sc.br.n2[i], lv.tmedia[i]) = pk.interface(scene, g.object[i], entering, media[i]);
                 transparent |= 1 << i;
             }
         }
-        branch_isa(pk.isa, &lv.geo, &lv.lit.n, &lv.dv, &mut lv.br);
+        branch_isa(pk.isa, &sc.geo, &sc.lit.n, &sc.dv, &mut sc.br);
         // The reflected rays of every lane (those not traced are ignored, as the kernels
         // ignore the lanes outside a mask).
-        (lv.rrays.o, lv.rrays.d) = (lv.br.or, lv.br.dr);
+        (lv.rrays.o, lv.rrays.d) = (sc.br.or, sc.br.dr);
         let (mut rm, mut tm) = (0, 0);
         for i in lanes(u64::from(branching)) {
             let wl = &wls[i];
-            let mat = lv.geo.material[i] as usize;
+            let mat = sc.geo.material[i] as usize;
             let m = &scene.materials[mat];
             let is_t = transparent & (1 << i) != 0;
-            let b = &lv.br;
+            let b = &sc.br;
             let v = |a: &[[f64; K]; 3]| Vec3::new(a[0][i], a[1][i], a[2][i]);
             lv.kr[i] = m.reflect.sample(wl);
             let mut dir = None;
@@ -1554,14 +1580,14 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                 let fr = match m.fresnel {
                     FresnelMode::Exact => (b.f[i], t),
                     FresnelMode::None => (if t.is_none() { 1.0 } else { 0.0 }, t),
-                    mode => fresnel_refract(mode, v(&lv.dv), v(&lv.lit.n), b.cos_i[i], b.n1[i], b.n2[i]),
+                    mode => fresnel_refract(mode, v(&sc.dv), v(&sc.lit.n), b.cos_i[i], b.n1[i], b.n2[i]),
                 };
                 dir = fresnel_terms(fr, &rt, &mut lv.kr[i], &mut lv.kt[i]);
                 lv.lt[i] = SampledSpectrum::zero();
             }
             let wr = weight[i] * lv.kr[i];
             if self.keeps(wr.max_in(wl.mask) * wl.share(wl.mask)) {
-                lv.rskip[i] = if b.skip_r & (1 << i) != 0 { lv.geo.object[i] } else { u32::MAX };
+                lv.rskip[i] = if b.skip_r & (1 << i) != 0 { sc.geo.object[i] } else { u32::MAX };
                 lv.rw[i] = wr;
                 rm |= 1 << i;
             }
@@ -1573,14 +1599,14 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                 };
                 if pending != wl.mask {
                     // Part of the channels refracts: `refract_group`, one ray at a time.
-                    let (si, n, media_t) = (lv.geo.get(i), v(&lv.lit.n), lv.tmedia[i]);
+                    let (si, n, media_t) = (sc.geo.get(i), v(&sc.lit.n), lv.tmedia[i]);
                     self.refract_group(&si, n, dir, pending, wl, wt, depth, media_t, NodeId(0), &mut lv.lt[i]);
                 } else if self.keeps(wt.max_in(pending) * wl.share(pending)) {
                     let d = dir.to_array();
                     for a in 0..3 {
                         (lv.trays.o[a][i], lv.trays.d[a][i]) = (b.ot[a][i], d[a]);
                     }
-                    lv.tskip[i] = if b.skip_t & (1 << i) != 0 { lv.geo.object[i] } else { u32::MAX };
+                    lv.tskip[i] = if b.skip_t & (1 << i) != 0 { sc.geo.object[i] } else { u32::MAX };
                     lv.tw[i] = wt;
                     tm |= 1 << i;
                 }
@@ -1591,6 +1617,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             self.trace_packet(
                 pk,
                 levels,
+                sc,
                 &lv.rrays,
                 rm,
                 wls,
@@ -1606,11 +1633,9 @@ impl<S: RayTreeSink> Whitted<'_, S> {
             }
         }
         if tm != 0 {
+            // Into `lt` directly: the lanes of `tm` are those `refract_group` left alone.
             let (trays, tw, tmedia, tskip) = (&lv.trays, &lv.tw, &lv.tmedia, &lv.tskip);
-            self.trace_packet(pk, levels, trays, tm, wls, RayKind::Refracted, next, tw, tmedia, tskip, &mut lv.tr);
-            for i in lanes(u64::from(tm)) {
-                lv.lt[i] = lv.tr[i];
-            }
+            self.trace_packet(pk, levels, sc, trays, tm, wls, RayKind::Refracted, next, tw, tmedia, tskip, &mut lv.lt);
         }
         for i in lanes(u64::from(transparent)) {
             lv.l[i] += lv.kt[i] * lv.lt[i];
@@ -1777,10 +1802,10 @@ transform = [{ scale = [1.0, 2.0, 0.5] }, { rotate = [0, 1, 0, 30] }, { translat
                     }
                 }
                 // The branches of every hit lane, as glass of index 1.5 in air.
-                let mut lit = Level::<3>::new().lit;
+                let mut lit = Scratch::<3>::new().lit;
                 let mut dv = [[0.0; K]; 3];
                 prepare_isa(isa, &Soa::new(&rays, mask), &geo, &mut lit, &mut dv);
-                let mut br = Level::<3>::new().br;
+                let mut br = Scratch::<3>::new().br;
                 for i in lanes(u64::from(mask)).filter(|&i| hits[i].is_some()) {
                     let w = &want[i];
                     (br.n1[i], br.n2[i]) = if w.entering { (1.0, 1.5) } else { (1.5, 1.0) };
