@@ -425,7 +425,12 @@ pub fn run(cli: Cli) -> Result<()> {
             let progress = !quiet && std::io::stderr().is_terminal();
             let out = render::try_render(
                 &sc,
-                &RenderOptions { threads: threads.map(|t| t as usize), progress, single_rays: no_packets },
+                &RenderOptions {
+                    threads: threads.map(|t| t as usize),
+                    progress,
+                    single_rays: no_packets,
+                    baseline_code: false,
+                },
             )?;
             out.image.write(&output)?;
             if stats {

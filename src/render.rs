@@ -34,6 +34,10 @@ pub struct RenderOptions {
     /// Trace every camera sample on its own, never in pixel packets
     /// (`integrator::Packets`): the same image bits, for comparing the two.
     pub single_rays: bool,
+    /// Run the packets' shading in its baseline x86-64 version even on a CPU that has
+    /// the features of its x86-64-v3 version (`Packets::v3`): the same image bits, for
+    /// comparing the two.
+    pub baseline_code: bool,
 }
 
 /// What a render produced.
@@ -188,7 +192,8 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
     };
     let start = Instant::now();
     // Pixel packets wherever they serve the scene (`Packets::new`).
-    let packets = if opts.single_rays { None } else { Packets::new(scene, L) };
+    let packets =
+        if opts.single_rays { None } else { Packets::new(scene, L).map(|p| p.baseline_if(opts.baseline_code)) };
     // Each tile writes its pixels into a block of its own in a tile-major buffer (so the
     // jobs hold disjoint slices, and nothing is allocated per tile), copied into the
     // image's rows after. Per-tile vectors of (x, y, pixel), scattered by one thread at
@@ -381,8 +386,53 @@ fn give_levels<const L: usize>(levels: Levels<L>) {
 /// the same order), the camera rays of `PACKET_LANES` consecutive samples (of one pixel,
 /// or of neighbouring pixels in a row) traced as one packet, each with its own
 /// wavelengths.
+///
+/// In the version for the CPU: compiled for x86-64-v3 where it has the features
+/// (`Packets::v3`), like the shading, for the wavelengths' draw and the film's projection.
 #[allow(clippy::too_many_arguments)]
 fn render_tile_packets<const L: usize>(
+    scene: &Scene,
+    pk: &Packets,
+    tracer: &mut Whitted<NoTree>,
+    mode: Mode,
+    n: usize,
+    tx: u32,
+    ty: u32,
+    block: &mut [[f32; 3]],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if pk.v3() {
+        // SAFETY: the CPU has the features (`Packets::v3`).
+        unsafe { render_tile_packets_v3::<L>(scene, pk, tracer, mode, n, tx, ty, block) };
+        return;
+    }
+    render_tile_packets_body::<L>(scene, pk, tracer, mode, n, tx, ty, block);
+}
+
+/// `render_tile_packets_body` compiled for x86-64-v3.
+///
+/// # Safety
+/// The CPU must have the features (`Packets::v3`).
+#[cfg(target_arch = "x86_64")]
+#[allow(clippy::too_many_arguments)]
+#[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+unsafe fn render_tile_packets_v3<const L: usize>(
+    scene: &Scene,
+    pk: &Packets,
+    tracer: &mut Whitted<NoTree>,
+    mode: Mode,
+    n: usize,
+    tx: u32,
+    ty: u32,
+    block: &mut [[f32; 3]],
+) {
+    render_tile_packets_body::<L>(scene, pk, tracer, mode, n, tx, ty, block);
+}
+
+/// The body of `render_tile_packets`, inlined into each version.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn render_tile_packets_body<const L: usize>(
     scene: &Scene,
     pk: &Packets,
     tracer: &mut Whitted<NoTree>,
@@ -545,10 +595,18 @@ mod tests {
             let lanes = packet_width(resolve_mode(&sc), n);
             assert!(Packets::new(&sc, lanes).is_some(), "{file}: packets cover it");
             for threads in [1, 2] {
-                let opts = |single_rays| RenderOptions { threads: Some(threads), progress: false, single_rays };
-                let (a, b) = (render(&sc, &opts(false)), render(&sc, &opts(true)));
+                let opts = |single_rays, baseline_code| RenderOptions {
+                    threads: Some(threads),
+                    progress: false,
+                    single_rays,
+                    baseline_code,
+                };
+                let (a, b) = (render(&sc, &opts(false, false)), render(&sc, &opts(true, false)));
                 let bits = |o: &RenderOutput| o.image.pixels.iter().map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
                 assert_eq!(bits(&a), bits(&b), "{file} {fresnel} {mode:?} {spp} spp, {threads} threads");
+                // The packets' baseline version, which a CPU with x86-64-v3 would not run.
+                let c = render(&sc, &opts(false, true));
+                assert_eq!(bits(&c), bits(&b), "{file} {fresnel} {mode:?} {spp} spp, {threads} threads, baseline");
                 let rays = |s: &Stats| (s.primary, s.shadow, s.reflected, s.refracted);
                 assert_eq!(rays(&a.stats), rays(&b.stats), "{file}");
                 assert!(a.stats.reflected > 0, "{file}: secondary rays traced");
@@ -567,7 +625,10 @@ mod tests {
         (sc.settings.width, sc.settings.height, sc.settings.spp) = (w, h, 1);
         sc.settings.mode = RenderMode::Rgb;
         for threads in [1, 2] {
-            let out = render(&sc, &RenderOptions { threads: Some(threads), progress: false, single_rays: false });
+            let out = render(
+                &sc,
+                &RenderOptions { threads: Some(threads), progress: false, single_rays: false, baseline_code: false },
+            );
             assert_eq!((out.image.width, out.image.height, out.mode), (w, h, Mode::Rgb));
             let wl = SampledWavelengths::<3>::rgb();
             let mut tracer = Whitted::new(&sc, NoTree);

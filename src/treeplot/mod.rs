@@ -205,7 +205,10 @@ pub fn write(output: &Path, sc: &Scene, rec: &Recorder, mode: Mode, view: View) 
     let (w, h) = (sc.settings.width, sc.settings.height);
     let background = match view {
         View::Camera => {
-            let out = render::try_render(sc, &RenderOptions { threads: None, progress: false, single_rays: false })?;
+            let out = render::try_render(
+                sc,
+                &RenderOptions { threads: None, progress: false, single_rays: false, baseline_code: false },
+            )?;
             Background::Image(out.image.to_srgb8())
         }
         _ => Background::Plain(layout::PLAIN_BACKGROUND),

@@ -91,6 +91,9 @@ pub struct Packets {
     /// (object, kernel), in the order the scene's search tests the objects.
     kernels: Vec<(u32, Kernel)>,
     isa: Isa,
+    /// The shading's own code (`trace_packet`, `branch_packet`) in the version compiled
+    /// for x86-64-v3 (`V3_FEATURES`): the CPU has them all.
+    v3: bool,
     /// No kernels: the scene's one-ray queries answer every lane.
     scalar: bool,
     /// Per material, what the shading decides from it alone (`MatInfo`). Nothing is kept
@@ -265,6 +268,7 @@ impl Packets {
         let scalar = (!scene.transparent_shadows()).then(|| Packets {
             kernels: Vec::new(),
             isa: Isa::detect(),
+            v3: has_v3(),
             scalar: true,
             mats: mats.clone(),
         });
@@ -278,7 +282,7 @@ impl Packets {
             };
             kernels.push((i, k));
         }
-        Some(Packets { kernels, isa: Isa::detect(), scalar: false, mats })
+        Some(Packets { kernels, isa: Isa::detect(), v3: has_v3(), scalar: false, mats })
     }
 
     /// Object `i` as the kernels test it: an untransformed sphere (geometric test) or
@@ -297,6 +301,17 @@ impl Packets {
             },
             _ => return None,
         })
+    }
+
+    /// Whether the shading runs in its version for x86-64-v3 (`has_v3`).
+    pub fn v3(&self) -> bool {
+        self.v3
+    }
+
+    /// These packets, with the shading in its baseline version if `baseline`.
+    pub fn baseline_if(mut self, baseline: bool) -> Self {
+        self.v3 &= !baseline;
+        self
     }
 
     /// How a render with `packets` traces its samples, for `--stats`.
@@ -431,6 +446,28 @@ fn occluded_lanes(kernels: &[(u32, Kernel)], s: &Soa, mask: Mask, t_max: &[f64; 
         blocked |= hit & want;
     }
     (blocked, tests)
+}
+
+/// Whether the CPU has the x86-64-v3 features the shading's second version is compiled
+/// for (`#[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]`: AVX2 and FMA,
+/// the bit instructions of the lane masks' counts and scans). The version changes no
+/// floating-point operation (Rust never fuses a product and a sum on its own), so its
+/// answers are the same bits; what it buys is wider registers for the per-lane spectra
+/// and loops, and single instructions for `count_ones`, `trailing_zeros` and `floor`.
+pub(crate) fn has_v3() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma")
+            && std::arch::is_x86_feature_detected!("bmi1")
+            && std::arch::is_x86_feature_detected!("bmi2")
+            && std::arch::is_x86_feature_detected!("lzcnt")
+            && std::arch::is_x86_feature_detected!("popcnt")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }
 
 impl Isa {
@@ -1326,9 +1363,63 @@ impl<S: RayTreeSink> Whitted<'_, S> {
     }
 
     /// `trace` for the rays of lanes `mask`, lane i with its weight, media and skipped
-    /// object, its radiance written to `out[i]`.
+    /// object, its radiance written to `out[i]`: `trace_packet_body` in the version for
+    /// the CPU (`Packets::v3`).
     #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
     fn trace_packet<const L: usize>(
+        &mut self,
+        pk: &Packets,
+        levels: &mut Levels<L>,
+        sc: &mut Scratch<L>,
+        rays: &Soa,
+        mask: Mask,
+        wls: &[SampledWavelengths<L>; K],
+        kind: RayKind,
+        depth: u32,
+        weight: &[SampledSpectrum<L>; K],
+        media: &[MediumStack; K],
+        skip: &[u32; K],
+        out: &mut [SampledSpectrum<L>; K],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if pk.v3 {
+            // SAFETY: the CPU has the features (`has_v3`, which set `pk.v3`).
+            unsafe { self.trace_packet_v3(pk, levels, sc, rays, mask, wls, kind, depth, weight, media, skip, out) };
+            return;
+        }
+        self.trace_packet_body(pk, levels, sc, rays, mask, wls, kind, depth, weight, media, skip, out);
+    }
+
+    /// `trace_packet_body` compiled for x86-64-v3 (`has_v3`).
+    ///
+    /// # Safety
+    /// The CPU must have the features (`has_v3`).
+    #[cfg(target_arch = "x86_64")]
+    #[allow(clippy::too_many_arguments)]
+    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+    unsafe fn trace_packet_v3<const L: usize>(
+        &mut self,
+        pk: &Packets,
+        levels: &mut Levels<L>,
+        sc: &mut Scratch<L>,
+        rays: &Soa,
+        mask: Mask,
+        wls: &[SampledWavelengths<L>; K],
+        kind: RayKind,
+        depth: u32,
+        weight: &[SampledSpectrum<L>; K],
+        media: &[MediumStack; K],
+        skip: &[u32; K],
+        out: &mut [SampledSpectrum<L>; K],
+    ) {
+        self.trace_packet_body(pk, levels, sc, rays, mask, wls, kind, depth, weight, media, skip, out);
+    }
+
+    /// The body of `trace_packet`, inlined into each version.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn trace_packet_body<const L: usize>(
         &mut self,
         pk: &Packets,
         levels: &mut Levels<L>,
@@ -1400,6 +1491,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
 
     /// `shade` for the lanes of `group`, each at its own hit `lv.sis[i]`, into `lv.l`.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn shade_packet<const L: usize>(
         &mut self,
         pk: &Packets,
@@ -1531,10 +1623,57 @@ impl<S: RayTreeSink> Whitted<'_, S> {
 
     /// The reflected and refracted rays of the lanes of `branching` (reflective or
     /// transparent hits), each kind traced as one packet, their radiance added to `lv.l`:
-    /// the end of `shade`. Out of line: packets of opaque hits keep a small frame.
+    /// the end of `shade`. Out of line (packets of opaque hits keep a small frame), in the
+    /// version for the CPU (`Packets::v3`).
     #[allow(clippy::too_many_arguments)]
     #[inline(never)]
     fn branch_packet<const L: usize>(
+        &mut self,
+        pk: &Packets,
+        levels: &mut Levels<L>,
+        lv: &mut Level<L>,
+        sc: &mut Scratch<L>,
+        branching: Mask,
+        wls: &[SampledWavelengths<L>; K],
+        depth: u32,
+        weight: &[SampledSpectrum<L>; K],
+        media: &[MediumStack; K],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if pk.v3 {
+            // SAFETY: the CPU has the features (`has_v3`, which set `pk.v3`).
+            unsafe { self.branch_packet_v3(pk, levels, lv, sc, branching, wls, depth, weight, media) };
+            return;
+        }
+        self.branch_packet_body(pk, levels, lv, sc, branching, wls, depth, weight, media);
+    }
+
+    /// `branch_packet_body` compiled for x86-64-v3 (`has_v3`).
+    ///
+    /// # Safety
+    /// The CPU must have the features (`has_v3`).
+    #[cfg(target_arch = "x86_64")]
+    #[allow(clippy::too_many_arguments)]
+    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+    unsafe fn branch_packet_v3<const L: usize>(
+        &mut self,
+        pk: &Packets,
+        levels: &mut Levels<L>,
+        lv: &mut Level<L>,
+        sc: &mut Scratch<L>,
+        branching: Mask,
+        wls: &[SampledWavelengths<L>; K],
+        depth: u32,
+        weight: &[SampledSpectrum<L>; K],
+        media: &[MediumStack; K],
+    ) {
+        self.branch_packet_body(pk, levels, lv, sc, branching, wls, depth, weight, media);
+    }
+
+    /// The body of `branch_packet`, inlined into each version.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn branch_packet_body<const L: usize>(
         &mut self,
         pk: &Packets,
         levels: &mut Levels<L>,
