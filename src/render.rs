@@ -476,7 +476,10 @@ fn render_tile_packets_body<const L: usize>(
         }
         mask
     };
+    // Inlined, so that it is compiled in each version of the tile loop (a nested function
+    // does not take its enclosing function's target features).
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn flush<const L: usize>(
         scene: &Scene,
         pk: &Packets,
