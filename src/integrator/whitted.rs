@@ -53,8 +53,15 @@ impl MediumStack {
     }
 
     /// The stack after leaving `object` (removed wherever it is; unchanged if absent).
+    /// The common case, the innermost medium left, takes neither the search nor the
+    /// shift (a call to `memmove` for the slice's tail).
     #[inline]
     pub fn left(mut self, object: u32) -> Self {
+        let n = self.len as usize;
+        if n > 0 && self.objects[n - 1] == object {
+            self.len -= 1;
+            return self;
+        }
         if let Some(i) = self.objects[..self.len as usize].iter().rposition(|&o| o == object) {
             self.objects.copy_within(i + 1..self.len as usize, i);
             self.len -= 1;
@@ -704,4 +711,39 @@ fn fresnel_refract(mode: FresnelMode, d: Vec3, n: Vec3, cos_i: f64, n1: f64, n2:
         mode => fresnel::reflectance(mode, cos_i, n1, n2).unwrap_or(0.0),
     };
     (f, t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::MediumStack;
+
+    /// The media entered, innermost last, as `top` and `depth` tell them.
+    fn contents(mut m: MediumStack) -> Vec<u32> {
+        let mut v = Vec::new();
+        while let Some(o) = m.top() {
+            v.push(o);
+            m = m.left(o);
+        }
+        v.reverse();
+        v
+    }
+
+    /// Leaving removes the object wherever it is in the stack (the innermost, a medium
+    /// further out when volumes overlap, the outermost), keeps the order of the others,
+    /// and leaves the stack as it is for an object it does not hold.
+    #[test]
+    fn leaving_a_medium_removes_it_wherever_it_is() {
+        let m = MediumStack::default().entered(3).entered(7).entered(5);
+        assert_eq!((m.depth(), m.top()), (3, Some(5)));
+        assert_eq!(contents(m.left(5)), [3, 7]);
+        assert_eq!(contents(m.left(7)), [3, 5]);
+        assert_eq!(contents(m.left(3)), [7, 5]);
+        assert_eq!(contents(m.left(9)), [3, 7, 5]);
+        assert_eq!(m.left(9), m);
+        // An object entered twice (a ray inside two instances of one object's volume) is
+        // left once, the innermost time.
+        let twice = MediumStack::default().entered(4).entered(6).entered(4);
+        assert_eq!(contents(twice.left(4)), [4, 6]);
+        assert_eq!(MediumStack::default().left(1), MediumStack::default());
+    }
 }
