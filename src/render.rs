@@ -381,52 +381,25 @@ fn give_levels<const L: usize>(levels: Levels<L>) {
     LEVELS.with(|c| *c.borrow_mut() = Some(Box::new(levels)));
 }
 
-/// One tile of a render in pixel packets: the loop of `render_lanes` (the same samples
-/// and wavelengths, drawn in the same order from the same streams, and summed per pixel in
-/// the same order), the camera rays of `PACKET_LANES` consecutive samples (of one pixel,
-/// or of neighbouring pixels in a row) traced as one packet, each with its own
-/// wavelengths.
-///
-/// In the version for the CPU: compiled for x86-64-v3 where it has the features
-/// (`Packets::v3`), like the shading, for the wavelengths' draw and the film's projection.
-#[allow(clippy::too_many_arguments)]
-fn render_tile_packets<const L: usize>(
-    scene: &Scene,
-    pk: &Packets,
-    tracer: &mut Whitted<NoTree>,
-    mode: Mode,
-    n: usize,
-    tx: u32,
-    ty: u32,
-    block: &mut [[f32; 3]],
-) {
-    #[cfg(target_arch = "x86_64")]
-    if pk.v3() {
-        // SAFETY: the CPU has the features (`Packets::v3`).
-        unsafe { render_tile_packets_v3::<L>(scene, pk, tracer, mode, n, tx, ty, block) };
-        return;
-    }
-    render_tile_packets_body::<L>(scene, pk, tracer, mode, n, tx, ty, block);
-}
-
-/// `render_tile_packets_body` compiled for x86-64-v3.
-///
-/// # Safety
-/// The CPU must have the features (`Packets::v3`).
-#[cfg(target_arch = "x86_64")]
-#[allow(clippy::too_many_arguments)]
-#[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-unsafe fn render_tile_packets_v3<const L: usize>(
-    scene: &Scene,
-    pk: &Packets,
-    tracer: &mut Whitted<NoTree>,
-    mode: Mode,
-    n: usize,
-    tx: u32,
-    ty: u32,
-    block: &mut [[f32; 3]],
-) {
-    render_tile_packets_body::<L>(scene, pk, tracer, mode, n, tx, ty, block);
+crate::integrator::v3_versions! {
+    /// One tile of a render in pixel packets: the loop of `render_lanes` (the same samples
+    /// and wavelengths, drawn in the same order from the same streams, and summed per pixel in
+    /// the same order), the camera rays of `PACKET_LANES` consecutive samples (of one pixel,
+    /// or of neighbouring pixels in a row) traced as one packet, each with its own
+    /// wavelengths.
+    ///
+    /// In the version for the CPU: compiled for x86-64-v3 where it has the features
+    /// (`Packets::v3`), like the shading, for the wavelengths' draw and the film's projection.
+    fn render_tile_packets = render_tile_packets_body<const L: usize>(
+        scene: &Scene,
+        pk: &Packets,
+        tracer: &mut Whitted<NoTree>,
+        mode: Mode,
+        n: usize,
+        tx: u32,
+        ty: u32,
+        block: &mut [[f32; 3]],
+    ) if pk.v3();
 }
 
 /// The body of `render_tile_packets`, inlined into each version.

@@ -22,6 +22,7 @@ use crate::spectrum::{SampledSpectrum, SampledWavelengths};
 mod packet;
 mod split;
 
+pub(crate) use packet::v3_versions;
 pub use packet::{Levels, Packets, Soa as PacketRays, K as PACKET_LANES, PACKET_MAX_DEPTH};
 
 /// Deepest nesting of media tracked; deeper objects are treated as if entered from the

@@ -229,6 +229,64 @@ macro_rules! isa_dispatch {
     };
 }
 
+/// Two versions of one function of the shading, whose body `$body` (an
+/// `#[inline(always)]` function) is compiled into each: `$name`, out of line, runs
+/// `$v3`, the version compiled for x86-64-v3 (AVX2, FMA, BMI1/2, LZCNT, POPCNT), when
+/// `$cond` (the CPU has them: `has_v3`), and the baseline version otherwise. Both do the
+/// same IEEE operations, so they give the same bits. The first form makes methods of
+/// the tracer, the second free functions.
+macro_rules! v3_versions {
+    ($(#[$doc:meta])* fn $name:ident / $v3:ident = $body:ident <const L: usize> (&mut self, $($a:ident: $t:ty),* $(,)?) if $cond:expr;) => {
+        $(#[$doc])*
+        #[allow(clippy::too_many_arguments)]
+        #[inline(never)]
+        fn $name<const L: usize>(&mut self, $($a: $t),*) {
+            #[cfg(target_arch = "x86_64")]
+            if $cond {
+                // SAFETY: the CPU has the features (`has_v3`).
+                unsafe { self.$v3::<L>($($a),*) };
+                return;
+            }
+            self.$body::<L>($($a),*)
+        }
+
+        /// The version compiled for x86-64-v3.
+        ///
+        /// # Safety
+        /// The CPU must have the features (`has_v3`).
+        #[cfg(target_arch = "x86_64")]
+        #[allow(clippy::too_many_arguments)]
+        #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+        unsafe fn $v3<const L: usize>(&mut self, $($a: $t),*) {
+            self.$body::<L>($($a),*)
+        }
+    };
+    ($(#[$doc:meta])* fn $name:ident = $body:ident <const L: usize> ($($a:ident: $t:ty),* $(,)?) if $cond:expr;) => {
+        $(#[$doc])*
+        #[allow(clippy::too_many_arguments)]
+        fn $name<const L: usize>($($a: $t),*) {
+            /// The version compiled for x86-64-v3.
+            ///
+            /// # Safety
+            /// The CPU must have the features (`has_v3`).
+            #[cfg(target_arch = "x86_64")]
+            #[allow(clippy::too_many_arguments)]
+            #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+            unsafe fn v3<const L: usize>($($a: $t),*) {
+                $body::<L>($($a),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            if $cond {
+                // SAFETY: the CPU has the features (`has_v3`).
+                unsafe { v3::<L>($($a),*) };
+                return;
+            }
+            $body::<L>($($a),*)
+        }
+    };
+}
+pub(crate) use v3_versions;
+
 isa_dispatch! {
     /// The nearest hit of each ray of `mask` (`None` for a miss), object `skip[i]` not
     /// tested for lane i: per lane what `Scene::intersect_skipping` answers (and
@@ -1362,58 +1420,24 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         levels.scratch = Some(sc);
     }
 
-    /// `trace` for the rays of lanes `mask`, lane i with its weight, media and skipped
-    /// object, its radiance written to `out[i]`: `trace_packet_body` in the version for
-    /// the CPU (`Packets::v3`).
-    #[allow(clippy::too_many_arguments)]
-    #[inline(never)]
-    fn trace_packet<const L: usize>(
-        &mut self,
-        pk: &Packets,
-        levels: &mut Levels<L>,
-        sc: &mut Scratch<L>,
-        rays: &Soa,
-        mask: Mask,
-        wls: &[SampledWavelengths<L>; K],
-        kind: RayKind,
-        depth: u32,
-        weight: &[SampledSpectrum<L>; K],
-        media: &[MediumStack; K],
-        skip: &[u32; K],
-        out: &mut [SampledSpectrum<L>; K],
-    ) {
-        #[cfg(target_arch = "x86_64")]
-        if pk.v3 {
-            // SAFETY: the CPU has the features (`has_v3`, which set `pk.v3`).
-            unsafe { self.trace_packet_v3(pk, levels, sc, rays, mask, wls, kind, depth, weight, media, skip, out) };
-            return;
-        }
-        self.trace_packet_body(pk, levels, sc, rays, mask, wls, kind, depth, weight, media, skip, out);
-    }
-
-    /// `trace_packet_body` compiled for x86-64-v3 (`has_v3`).
-    ///
-    /// # Safety
-    /// The CPU must have the features (`has_v3`).
-    #[cfg(target_arch = "x86_64")]
-    #[allow(clippy::too_many_arguments)]
-    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-    unsafe fn trace_packet_v3<const L: usize>(
-        &mut self,
-        pk: &Packets,
-        levels: &mut Levels<L>,
-        sc: &mut Scratch<L>,
-        rays: &Soa,
-        mask: Mask,
-        wls: &[SampledWavelengths<L>; K],
-        kind: RayKind,
-        depth: u32,
-        weight: &[SampledSpectrum<L>; K],
-        media: &[MediumStack; K],
-        skip: &[u32; K],
-        out: &mut [SampledSpectrum<L>; K],
-    ) {
-        self.trace_packet_body(pk, levels, sc, rays, mask, wls, kind, depth, weight, media, skip, out);
+    v3_versions! {
+        /// `trace` for the rays of lanes `mask`, lane i with its weight, media and skipped
+        /// object, its radiance written to `out[i]`.
+        fn trace_packet / trace_packet_v3 = trace_packet_body<const L: usize>(
+            &mut self,
+            pk: &Packets,
+            levels: &mut Levels<L>,
+            sc: &mut Scratch<L>,
+            rays: &Soa,
+            mask: Mask,
+            wls: &[SampledWavelengths<L>; K],
+            kind: RayKind,
+            depth: u32,
+            weight: &[SampledSpectrum<L>; K],
+            media: &[MediumStack; K],
+            skip: &[u32; K],
+            out: &mut [SampledSpectrum<L>; K],
+        ) if pk.v3;
     }
 
     /// The body of `trace_packet`, inlined into each version.
@@ -1621,53 +1645,22 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         }
     }
 
-    /// The reflected and refracted rays of the lanes of `branching` (reflective or
-    /// transparent hits), each kind traced as one packet, their radiance added to `lv.l`:
-    /// the end of `shade`. Out of line (packets of opaque hits keep a small frame), in the
-    /// version for the CPU (`Packets::v3`).
-    #[allow(clippy::too_many_arguments)]
-    #[inline(never)]
-    fn branch_packet<const L: usize>(
-        &mut self,
-        pk: &Packets,
-        levels: &mut Levels<L>,
-        lv: &mut Level<L>,
-        sc: &mut Scratch<L>,
-        branching: Mask,
-        wls: &[SampledWavelengths<L>; K],
-        depth: u32,
-        weight: &[SampledSpectrum<L>; K],
-        media: &[MediumStack; K],
-    ) {
-        #[cfg(target_arch = "x86_64")]
-        if pk.v3 {
-            // SAFETY: the CPU has the features (`has_v3`, which set `pk.v3`).
-            unsafe { self.branch_packet_v3(pk, levels, lv, sc, branching, wls, depth, weight, media) };
-            return;
-        }
-        self.branch_packet_body(pk, levels, lv, sc, branching, wls, depth, weight, media);
-    }
-
-    /// `branch_packet_body` compiled for x86-64-v3 (`has_v3`).
-    ///
-    /// # Safety
-    /// The CPU must have the features (`has_v3`).
-    #[cfg(target_arch = "x86_64")]
-    #[allow(clippy::too_many_arguments)]
-    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-    unsafe fn branch_packet_v3<const L: usize>(
-        &mut self,
-        pk: &Packets,
-        levels: &mut Levels<L>,
-        lv: &mut Level<L>,
-        sc: &mut Scratch<L>,
-        branching: Mask,
-        wls: &[SampledWavelengths<L>; K],
-        depth: u32,
-        weight: &[SampledSpectrum<L>; K],
-        media: &[MediumStack; K],
-    ) {
-        self.branch_packet_body(pk, levels, lv, sc, branching, wls, depth, weight, media);
+    v3_versions! {
+        /// The reflected and refracted rays of the lanes of `branching` (reflective or
+        /// transparent hits), each kind traced as one packet, their radiance added to `lv.l`:
+        /// the end of `shade`. Out of line: packets of opaque hits keep a small frame.
+        fn branch_packet / branch_packet_v3 = branch_packet_body<const L: usize>(
+            &mut self,
+            pk: &Packets,
+            levels: &mut Levels<L>,
+            lv: &mut Level<L>,
+            sc: &mut Scratch<L>,
+            branching: Mask,
+            wls: &[SampledWavelengths<L>; K],
+            depth: u32,
+            weight: &[SampledSpectrum<L>; K],
+            media: &[MediumStack; K],
+        ) if pk.v3;
     }
 
     /// The body of `branch_packet`, inlined into each version.
