@@ -392,8 +392,9 @@ impl Packets {
     /// stack beyond the surface of `object` (met from outside if `entering`), for a ray in
     /// `media`. Through `interface` with the packet's lane 0 instead, whitted1980
     /// (160×120) took 249.8 M instructions against 247.3 M in RGB mode and 320.5 M against
-    /// 318.3 M in spectral mode.
-    #[inline]
+    /// 318.3 M in spectral mode. Forced inline (into the branches' x86-64-v3 version, where
+    /// `#[inline]` left it out of line): 183.2 M against 184.6 M and 226.7 M against 228.5 M.
+    #[inline(always)]
     fn interface(&self, scene: &Scene, object: u32, entering: bool, media: MediumStack) -> (f64, f64, MediumStack) {
         let n_of_object = |o: u32| self.mats[scene.objects[o as usize].material as usize].n_d;
         let n_of = |stack: &MediumStack| match stack.top() {
