@@ -63,8 +63,8 @@ impl MediumStack {
             self.len -= 1;
             return self;
         }
-        if let Some(i) = self.objects[..self.len as usize].iter().rposition(|&o| o == object) {
-            self.objects.copy_within(i + 1..self.len as usize, i);
+        if let Some(i) = self.objects[..n].iter().rposition(|&o| o == object) {
+            self.objects.copy_within(i + 1..n, i);
             self.len -= 1;
         }
         self

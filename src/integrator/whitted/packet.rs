@@ -91,8 +91,8 @@ pub struct Packets {
     /// (object, kernel), in the order the scene's search tests the objects.
     kernels: Vec<(u32, Kernel)>,
     isa: Isa,
-    /// The shading's own code (`trace_packet`, `branch_packet`) in the version compiled
-    /// for x86-64-v3 (`V3_FEATURES`): the CPU has them all.
+    /// The shading's own code (`trace_packet`, `branch_packet`, the tile loop) in the
+    /// version compiled for x86-64-v3: the CPU has its features (`has_v3`).
     v3: bool,
     /// No kernels: the scene's one-ray queries answer every lane.
     scalar: bool,
@@ -1514,7 +1514,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         levels.put(depth as usize, level);
     }
 
-    /// `shade` for the lanes of `group`, each at its own hit `lv.sis[i]`, into `lv.l`.
+    /// `shade` for the lanes of `group`, each at its own hit (`sc.geo`), into `lv.l`.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn shade_packet<const L: usize>(
@@ -1735,10 +1735,7 @@ impl<S: RayTreeSink> Whitted<'_, S> {
                     let (si, n, media_t) = (sc.geo.get(i), v(&sc.lit.n), lv.tmedia[i]);
                     self.refract_group(&si, n, dir, pending, wl, wt, depth, media_t, NodeId(0), &mut lv.lt[i]);
                 } else if self.keeps(wt.max_in(pending) * wl.share(pending)) {
-                    let d = dir.to_array();
-                    for a in 0..3 {
-                        (lv.trays.o[a][i], lv.trays.d[a][i]) = (b.ot[a][i], d[a]);
-                    }
+                    lv.trays.set(i, &Ray::new(v(&b.ot), dir));
                     lv.tskip[i] = if b.skip_t & (1 << i) != 0 { sc.geo.object[i] } else { u32::MAX };
                     lv.tw[i] = wt;
                     tm |= 1 << i;
