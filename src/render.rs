@@ -161,8 +161,9 @@ pub fn repacket<const L: usize>(
 /// Radiance of a packet as linear sRGB: in spectral mode projected on the sRGB primaries'
 /// colour-matching functions at its lanes, `cmf` (`repacket` finds them as it draws the
 /// lanes, from the 1 nm rows it reads for their importance; [`crate::spectrum::lane_cmf`]
-/// finds them for any packet), in RGB mode the three channels (`cmf` unused).
-#[inline]
+/// finds them for any packet), in RGB mode the three channels (`cmf` unused). Inlined
+/// always, so that the tile loop's x86-64-v3 version compiles it too.
+#[inline(always)]
 pub fn to_linear_srgb_with<const L: usize>(
     wl: &SampledWavelengths<L>,
     l: &crate::spectrum::SampledSpectrum<L>,

@@ -352,16 +352,18 @@ pub fn project_lanes<const L: usize>(
     // sanitize(Lᵢ) is finite, every weight finite and ≥ 0 and every `cmf` entry finite,
     // so a padding lane's terms are ±0. (Selecting +0 for them, as before, cost 2.4 M of
     // 329 M instructions, whitted1980 at 160×120; the sums are the same bits.)
-    let mut rgb = [0.0; 3];
+    // Four sums, the fourth (the rows' importance bound) thrown away: one vector of four
+    // where the CPU has 256-bit registers; the first three are the same bits.
+    let mut rgb = [0.0; 4];
     for i in 0..L {
         debug_assert!(wl.weight[i] >= 0.0 && wl.weight[i].is_finite() && cmf[i].iter().all(|c| c.is_finite()));
         let w = crate::math::fp::sanitize(l[i]) * wl.weight[i];
         let c = cmf[i];
-        for k in 0..3 {
+        for k in 0..4 {
             rgb[k] += w * c[k];
         }
     }
-    rgb
+    [rgb[0], rgb[1], rgb[2]]
 }
 
 /// The rows of [`LaneRow`], 360..=830 nm.
