@@ -215,7 +215,7 @@ fn render_lanes<const L: usize>(scene: &Scene, n: usize, mode: Mode, opts: &Rend
         .map(|(ti, block)| {
             let ti = ti as u32;
             let (tx, ty) = (ti % tiles_x, ti / tiles_x);
-            let mut tracer = Whitted::new(scene, NoTree);
+            let mut tracer = Whitted::new(scene, NoTree).baseline_if(opts.baseline_code);
             match &packets {
                 Some(pk) => render_tile_packets::<L>(scene, pk, &mut tracer, mode, n, tx, ty, block),
                 None => render_tile::<L>(scene, &mut tracer, mode, n, tx, ty, block),

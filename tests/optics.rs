@@ -370,7 +370,9 @@ fn shadow_feelers_through_transparent_objects_are_attenuated() {
 
 /// Radiance and ray counts of camera ray (x, y) of `sc` for wavelengths `wl`, traced for
 /// rendering (`NoTree`: exactly split packets go on as split bundles) and with the ray
-/// tree recorder (every split lane traced as its own one-lane ray).
+/// tree recorder (every split lane traced as its own one-lane ray). The bundles' code runs
+/// in its x86-64-v3 version where the CPU has one; its baseline version must give the
+/// same bits (asserted here).
 #[allow(clippy::type_complexity)]
 fn both_ways<const L: usize>(
     sc: &Scene,
@@ -382,6 +384,8 @@ fn both_ways<const L: usize>(
     let ray = sc.camera.ray(x, y, sc.settings.width, sc.settings.height).unwrap();
     let mut fast = Whitted::new(sc, NoTree);
     let a = fast.radiance(&ray, wl);
+    let base = Whitted::new(sc, NoTree).baseline_if(true).radiance(&ray, wl);
+    assert_eq!(a.0.map(f64::to_bits), base.0.map(f64::to_bits), "the bundles' baseline version at ({x}, {y})");
     let mut slow = Whitted::new(sc, Recorder::default());
     let b = slow.radiance(&ray, wl);
     let kinds = |s: &prism::scene::Stats| [s.primary, s.shadow, s.reflected, s.refracted];

@@ -128,6 +128,9 @@ pub struct Whitted<'s, S: RayTreeSink> {
     /// feeler to it, tested first by the next one (`Scene::occluded_hinted`, and the
     /// transparent-shadow walk, where an opaque blocker also means zero).
     shadow_cache: [u32; SHADOW_CACHE_LIGHTS],
+    /// The split bundles' recursion (`trace_split`) runs in its x86-64-v3 version: the CPU
+    /// has the features (`packet::has_v3`), and `baseline_if` did not turn it off.
+    v3: bool,
 }
 
 /// Lights with a shadow cache entry; feelers to further lights search the BVH directly.
@@ -148,7 +151,15 @@ impl<'s, S: RayTreeSink> Whitted<'s, S> {
             stats: Stats::default(),
             sink,
             shadow_cache: [u32::MAX; SHADOW_CACHE_LIGHTS],
+            v3: packet::has_v3(),
         }
+    }
+
+    /// This tracer, with the split bundles' recursion in its baseline version if
+    /// `baseline` (`RenderOptions::baseline_code`).
+    pub fn baseline_if(mut self, baseline: bool) -> Self {
+        self.v3 &= !baseline;
+        self
     }
 
     /// Radiance along a camera ray, per lane of `wl`.
