@@ -214,7 +214,10 @@ impl<S: RayTreeSink> Whitted<'_, S> {
 
     /// For each lane `i` of `group` (rays meeting one object from one side at `sis[i]`),
     /// what `shade` returns for the one-lane ray `rays[i]`; the other lanes are zero.
+    /// Inlined always, so that it is compiled into each version of `trace_split`
+    /// (left to itself it stayed out of line, in the baseline version only).
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn shade_split<const L: usize>(
         &mut self,
         rays: &[Ray; L],
