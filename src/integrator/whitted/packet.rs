@@ -234,20 +234,21 @@ macro_rules! isa_dispatch {
 /// `$v3`, the version compiled for x86-64-v3 (AVX2, FMA, BMI1/2, LZCNT, POPCNT), when
 /// `$cond` (the CPU has them: `has_v3`), and the baseline version otherwise. Both do the
 /// same IEEE operations, so they give the same bits. The first form makes methods of
-/// the tracer, the second free functions.
+/// the tracer (with a return type written `-> T,` before the condition, which may read
+/// the tracer: `if self.v3`), the second free functions.
 macro_rules! v3_versions {
-    ($(#[$doc:meta])* fn $name:ident / $v3:ident = $body:ident <const L: usize> (&mut self, $($a:ident: $t:ty),* $(,)?) if $cond:expr;) => {
+    // `$s` is the caller's `self`, so that `$cond` may read the tracer's fields.
+    ($(#[$doc:meta])* fn $name:ident / $v3:ident = $body:ident <const L: usize> (&mut $s:ident, $($a:ident: $t:ty),* $(,)?) $(-> $r:ty,)? if $cond:expr;) => {
         $(#[$doc])*
         #[allow(clippy::too_many_arguments)]
         #[inline(never)]
-        fn $name<const L: usize>(&mut self, $($a: $t),*) {
+        fn $name<const L: usize>(&mut $s, $($a: $t),*) $(-> $r)? {
             #[cfg(target_arch = "x86_64")]
             if $cond {
                 // SAFETY: the CPU has the features (`has_v3`).
-                unsafe { self.$v3::<L>($($a),*) };
-                return;
+                return unsafe { $s.$v3::<L>($($a),*) };
             }
-            self.$body::<L>($($a),*)
+            $s.$body::<L>($($a),*)
         }
 
         /// The version compiled for x86-64-v3.
@@ -257,8 +258,8 @@ macro_rules! v3_versions {
         #[cfg(target_arch = "x86_64")]
         #[allow(clippy::too_many_arguments)]
         #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-        unsafe fn $v3<const L: usize>(&mut self, $($a: $t),*) {
-            self.$body::<L>($($a),*)
+        unsafe fn $v3<const L: usize>(&mut $s, $($a: $t),*) $(-> $r)? {
+            $s.$body::<L>($($a),*)
         }
     };
     ($(#[$doc:meta])* fn $name:ident = $body:ident <const L: usize> ($($a:ident: $t:ty),* $(,)?) if $cond:expr;) => {

@@ -17,7 +17,7 @@
 //! same object from different sides, are shaded in separate groups; a group of one lane,
 //! and a bundle reduced to one lane, goes back to the one-lane trace.
 
-use super::{fresnel_refract, MediumStack, Whitted};
+use super::{fresnel_refract, v3_versions, MediumStack, Whitted};
 use crate::integrator::ray_tree::{NodeId, RayKind, RayTreeSink};
 use crate::material::phong_factors;
 use crate::math::{fp, Ray, Vec3};
@@ -80,50 +80,22 @@ impl<S: RayTreeSink> Whitted<'_, S> {
         lt.merge_lanes(&r, bundle);
     }
 
-    /// For each lane `i` of `bundle`, what `trace` returns for the one-lane ray `rays[i]`
-    /// of wavelength `wl.lane(i)`, weight `weight[i]` and skipped object `skips[i]`; the
-    /// other lanes are zero. In its version for x86-64-v3 where the CPU has the features
-    /// (`Whitted::v3`), as the pixel packets' shading is (`v3_versions!`).
-    #[allow(clippy::too_many_arguments)]
-    #[inline(never)]
-    fn trace_split<const L: usize>(
-        &mut self,
-        rays: &[Ray; L],
-        bundle: u64,
-        wl: &SampledWavelengths<L>,
-        kind: RayKind,
-        depth: u32,
-        weight: SampledSpectrum<L>,
-        media: MediumStack,
-        skips: &[u32; L],
-    ) -> SampledSpectrum<L> {
-        #[cfg(target_arch = "x86_64")]
-        if self.v3 {
-            // SAFETY: the CPU has the features (`has_v3`).
-            return unsafe { self.trace_split_v3(rays, bundle, wl, kind, depth, weight, media, skips) };
-        }
-        self.trace_split_body(rays, bundle, wl, kind, depth, weight, media, skips)
-    }
-
-    /// `trace_split` compiled for x86-64-v3.
-    ///
-    /// # Safety
-    /// The CPU must have the features (`has_v3`).
-    #[cfg(target_arch = "x86_64")]
-    #[allow(clippy::too_many_arguments)]
-    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-    unsafe fn trace_split_v3<const L: usize>(
-        &mut self,
-        rays: &[Ray; L],
-        bundle: u64,
-        wl: &SampledWavelengths<L>,
-        kind: RayKind,
-        depth: u32,
-        weight: SampledSpectrum<L>,
-        media: MediumStack,
-        skips: &[u32; L],
-    ) -> SampledSpectrum<L> {
-        self.trace_split_body(rays, bundle, wl, kind, depth, weight, media, skips)
+    v3_versions! {
+        /// For each lane `i` of `bundle`, what `trace` returns for the one-lane ray
+        /// `rays[i]` of wavelength `wl.lane(i)`, weight `weight[i]` and skipped object
+        /// `skips[i]`; the other lanes are zero. In its version for x86-64-v3 where the CPU
+        /// has the features (`Whitted::v3`), as the pixel packets' shading is.
+        fn trace_split / trace_split_v3 = trace_split_body<const L: usize>(
+            &mut self,
+            rays: &[Ray; L],
+            bundle: u64,
+            wl: &SampledWavelengths<L>,
+            kind: RayKind,
+            depth: u32,
+            weight: SampledSpectrum<L>,
+            media: MediumStack,
+            skips: &[u32; L],
+        ) -> SampledSpectrum<L>, if self.v3;
     }
 
     /// The body of `trace_split`, inlined into each version.
