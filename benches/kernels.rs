@@ -356,7 +356,7 @@ fn whole_render(c: &mut Criterion) {
         scene.settings.spp = 1;
         scene.settings.mode = mode;
         // One thread: steadier timings on a shared machine, and per-ray cost is the point.
-        let opts = RenderOptions { threads: Some(1), progress: false, single_rays: false, baseline_code: false };
+        let opts = RenderOptions { threads: Some(1), progress: false, single_rays: false, ..Default::default() };
         g.bench_function(name, |b| b.iter(|| render(black_box(&scene), &opts).stats));
     }
     g.finish();

@@ -429,7 +429,7 @@ pub fn run(cli: Cli) -> Result<()> {
                     threads: threads.map(|t| t as usize),
                     progress,
                     single_rays: no_packets,
-                    baseline_code: false,
+                    ..Default::default()
                 },
             )?;
             out.image.write(&output)?;

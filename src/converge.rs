@@ -217,7 +217,7 @@ fn render_setting(
     let mut sc = base.clone();
     setting.apply(&mut sc.settings);
     (sc.settings.width, sc.settings.height) = size;
-    let out = try_render(&sc, &RenderOptions { threads, progress: false, single_rays: false, baseline_code: false })?;
+    let out = try_render(&sc, &RenderOptions { threads, progress: false, single_rays: false, ..Default::default() })?;
     Ok((out.image, out.elapsed.as_secs_f64(), out.stats.rays()))
 }
 

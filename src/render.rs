@@ -34,9 +34,9 @@ pub struct RenderOptions {
     /// Trace every camera sample on its own, never in pixel packets
     /// (`integrator::Packets`): the same image bits, for comparing the two.
     pub single_rays: bool,
-    /// Run the packets' shading in its baseline x86-64 version even on a CPU that has
-    /// the features of its x86-64-v3 version (`Packets::v3`): the same image bits, for
-    /// comparing the two.
+    /// Run the shading (the pixel packets' and the split bundles') in its baseline x86-64
+    /// version even on a CPU that has the features of its x86-64-v3 version
+    /// (`Packets::v3`, `Whitted::baseline_if`): the same image bits, for comparing the two.
     pub baseline_code: bool,
 }
 
@@ -604,7 +604,7 @@ mod tests {
         for threads in [1, 2] {
             let out = render(
                 &sc,
-                &RenderOptions { threads: Some(threads), progress: false, single_rays: false, baseline_code: false },
+                &RenderOptions { threads: Some(threads), progress: false, single_rays: false, ..Default::default() },
             );
             assert_eq!((out.image.width, out.image.height, out.mode), (w, h, Mode::Rgb));
             let wl = SampledWavelengths::<3>::rgb();

@@ -121,7 +121,7 @@ fn rays_do_not_allocate_and_renders_allocate_per_tile() {
         ("Scene A, RGB", scene_a, 12),
         ("Scene A, spectral", spectral_a, 12),
     ] {
-        let opts = RenderOptions { threads: Some(1), progress: false, single_rays: false, baseline_code: false };
+        let opts = RenderOptions { threads: Some(1), progress: false, single_rays: false, ..Default::default() };
         let mut allocs = |w: u32, h: u32| {
             sc.settings.width = w;
             sc.settings.height = h;

@@ -168,7 +168,7 @@ fn instanced_and_flattened_forests_render_the_same() {
 
     // The renderer's images (stratified samples, f32 pixels): equal pixel for pixel
     // (measured: the f64 radiances above differ by at most 1.2e-16).
-    let opts = RenderOptions { threads: Some(2), progress: false, single_rays: false, baseline_code: false };
+    let opts = RenderOptions { threads: Some(2), progress: false, single_rays: false, ..Default::default() };
     let mut a = inst.clone();
     a.settings.spp = 4;
     let mut b = flat.clone();

@@ -207,7 +207,7 @@ pub fn write(output: &Path, sc: &Scene, rec: &Recorder, mode: Mode, view: View) 
         View::Camera => {
             let out = render::try_render(
                 sc,
-                &RenderOptions { threads: None, progress: false, single_rays: false, baseline_code: false },
+                &RenderOptions { threads: None, progress: false, single_rays: false, ..Default::default() },
             )?;
             Background::Image(out.image.to_srgb8())
         }
